@@ -27,6 +27,7 @@ pub mod nlp;
 pub mod ocp;
 pub mod outputs;
 pub mod pathfit;
+pub mod paths;
 pub mod reference;
 pub mod shooting;
 pub mod simulate;

@@ -24,8 +24,9 @@ enum Command {
     /// Fit the MTU-length polynomials from the via-point geometry and write them into the model.
     FitPaths {
         model: PathBuf,
-        #[arg(long, default_value = "data/geometry/gait10dof18musc_paths.toml")]
-        geometry: PathBuf,
+        /// Via-point geometry (default: the shipped data/geometry/gait10dof18musc_paths.toml).
+        #[arg(long)]
+        geometry: Option<PathBuf>,
         /// Report the fit without writing the model file.
         #[arg(long)]
         dry_run: bool,
@@ -106,17 +107,18 @@ enum Command {
         out: PathBuf,
         #[arg(long, default_value_t = 50)]
         nodes: usize,
-        /// Study one: the model (default models/standard.toml).
-        #[arg(long, default_value = "models/standard.toml")]
-        model: PathBuf,
+        /// Study one: the model (default: the shipped models/standard.toml).
+        #[arg(long)]
+        model: Option<PathBuf>,
         /// Study one: annealing evaluations per run of the multi-start protocol (0 skips it).
         #[arg(long, default_value_t = 150)]
         anneal_evaluations: u64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Study two: folder with standard.toml, rect10.toml, hams10.toml, gast10.toml.
-        #[arg(long, default_value = "models")]
-        models_dir: PathBuf,
+        /// Study two: folder with standard.toml, rect10.toml, hams10.toml, gast10.toml
+        /// (default: the shipped models/).
+        #[arg(long)]
+        models_dir: Option<PathBuf>,
     },
     /// Build the tracking reference (raw + derived channels incl. joint moments by inverse dynamics).
     Reference {
@@ -267,17 +269,22 @@ fn main() {
             model,
             geometry,
             dry_run,
-        } => pedalopt::pathfit::run_fit_paths(&model, &geometry, !dry_run)
-            .map(|r| {
-                print!("{r}");
-                if dry_run {
-                    println!("(dry run: {} not changed)", model.display());
-                } else {
-                    println!("paths written into {}", model.display());
-                }
-                0
-            })
-            .map_err(|e| e.to_string()),
+        } => match geometry.map(Ok).unwrap_or_else(|| {
+            pedalopt::paths::shipped("data/geometry/gait10dof18musc_paths.toml", "--geometry")
+        }) {
+            Err(e) => Err(e),
+            Ok(geometry) => pedalopt::pathfit::run_fit_paths(&model, &geometry, !dry_run)
+                .map(|r| {
+                    print!("{r}");
+                    if dry_run {
+                        println!("(dry run: {} not changed)", model.display());
+                    } else {
+                        println!("paths written into {}", model.display());
+                    }
+                    0
+                })
+                .map_err(|e| e.to_string()),
+        },
         Command::Simulate {
             model,
             excitations,
@@ -332,25 +339,37 @@ fn main() {
             seed,
             models_dir,
         } => match which.as_str() {
-            "one" => {
-                pedalopt::studies::study_one::run(&pedalopt::studies::study_one::StudyOneOptions {
-                    model,
-                    out,
-                    nodes,
-                    anneal_evaluations,
-                    seed,
-                })
-            }
-            "two" => {
-                pedalopt::studies::study_two::run(&pedalopt::studies::study_two::StudyTwoOptions {
-                    models: ["standard", "rect10", "hams10", "gast10"]
-                        .iter()
-                        .map(|n| (n.to_string(), models_dir.join(format!("{n}.toml"))))
-                        .collect(),
-                    out,
-                    nodes,
-                })
-            }
+            "one" => match model
+                .map(Ok)
+                .unwrap_or_else(|| pedalopt::paths::shipped("models/standard.toml", "--model"))
+            {
+                Err(e) => Err(e),
+                Ok(model) => pedalopt::studies::study_one::run(
+                    &pedalopt::studies::study_one::StudyOneOptions {
+                        model,
+                        out,
+                        nodes,
+                        anneal_evaluations,
+                        seed,
+                    },
+                ),
+            },
+            "two" => match models_dir
+                .map(Ok)
+                .unwrap_or_else(|| pedalopt::paths::shipped("models", "--models-dir"))
+            {
+                Err(e) => Err(e),
+                Ok(models_dir) => pedalopt::studies::study_two::run(
+                    &pedalopt::studies::study_two::StudyTwoOptions {
+                        models: ["standard", "rect10", "hams10", "gast10"]
+                            .iter()
+                            .map(|n| (n.to_string(), models_dir.join(format!("{n}.toml"))))
+                            .collect(),
+                        out,
+                        nodes,
+                    },
+                ),
+            },
             other => Err(format!("unknown study {other:?} (one or two)")),
         },
         Command::Verify { solution, model } => commands::verify::run(&solution, model.as_deref()),

@@ -1,6 +1,7 @@
 //! Integration tests of the muscle path fitting tool (SPEC §3, `pedalopt fit-paths`).
 //!
-//! - the geometry file is a faithful transcription of `shared/data/gait10dof18musc_extract.txt`;
+//! - the geometry file is a faithful transcription of `data/geometry/gait10dof18musc_extract.txt`
+//!   (the repository's copy of the source extract, provenance in `data/geometry/README.md`);
 //! - exact lengths agree with hand computations, and the fitted polynomials reproduce them;
 //! - moment-arm signs and magnitudes are anatomically plausible;
 //! - fit errors are small;
@@ -71,13 +72,9 @@ fn between<'a>(s: &'a str, start: &str, end: &str) -> &'a str {
 
 #[test]
 fn geometry_file_is_the_extract_number_by_number() {
-    let extract_path = root().join("../shared/data/gait10dof18musc_extract.txt");
-    let extract = std::fs::read_to_string(&extract_path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (shared/ is part of every checkout)",
-            extract_path.display()
-        )
-    });
+    let extract_path = root().join("data/geometry/gait10dof18musc_extract.txt");
+    let extract = std::fs::read_to_string(&extract_path)
+        .unwrap_or_else(|e| panic!("{}: {e}", extract_path.display()));
     let file: toml::Table = std::fs::read_to_string(geometry_path())
         .unwrap()
         .parse()

@@ -29,13 +29,10 @@ impl FitReport {
     }
 
     /// `source` string written into each `[muscle.path]`. The geometry path is given relative
-    /// to the working directory when it lies below it, so that model files carry no
-    /// machine-specific paths.
+    /// to the repository root when it lies below it (whatever the working directory), so that
+    /// model files carry no machine-specific paths.
     pub fn path_source(&self) -> String {
-        let geometry = std::env::current_dir()
-            .ok()
-            .and_then(|cwd| self.geometry_path.strip_prefix(cwd).ok())
-            .unwrap_or(&self.geometry_path);
+        let geometry = crate::paths::display_relative_to_crate(&self.geometry_path);
         format!(
             "fitted by `pedalopt fit-paths` to S2 gait10dof18musc via points ({}); ranges {}; \
              separable 4th-order polynomial (SPEC §3)",
