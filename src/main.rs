@@ -79,9 +79,9 @@ enum Command {
         /// Reference data CSV (default: the compiled-in Park & Caldwell data).
         #[arg(long)]
         reference: Option<PathBuf>,
-        /// MUMPS ordering: amf (reproducible), amd (reproducible), scotch (about 2x faster
-        /// here, but repeated solves differ in the last digits and iteration counts).
-        #[arg(long, default_value = "amf")]
+        /// MUMPS ordering: scotch (default: nested dissection, single-threaded, about 2x
+        /// faster here), amf or amd (the older choices). All three are bit-reproducible.
+        #[arg(long, default_value = "scotch")]
         ordering: pedalopt::commands::solve::Ordering,
         #[arg(long)]
         quiet: bool,
@@ -262,6 +262,9 @@ fn default_sigpipe() {
 fn main() {
     #[cfg(unix)]
     default_sigpipe();
+    // Before any thread exists: single-threaded SCOTCH and allocator settings (see the
+    // module docs of `pedalopt::solver::process`).
+    pedalopt::solver::process::prepare();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CheckModel { model } => commands::check_model::run(&model),

@@ -164,15 +164,15 @@ pub struct SolveArgs {
 
 /// Fill-reducing ordering MUMPS uses for the KKT factorisations (`mumps_pivot_order`).
 ///
-/// `amf` (the default) and `amd` give bit-identical results on repeated solves; `scotch`
-/// (nested dissection) factorised about 2× faster here but gave different iterates on
-/// identical repeated solves (ACT10, N = 50: 117 vs 114 iterations), so its results are not
-/// reproducible to the last digit.
+/// `scotch` (nested dissection, the default) factorises the pedaling KKT systems about 2×
+/// faster than `amf` (fewer flops and delayed pivots); it is bit-reproducible because SCOTCH
+/// runs single-threaded ([`crate::solver::process`]). `amf` (the default before 2026-12-15)
+/// and `amd` are reproducible too and kept for comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Ordering {
-    #[default]
     Amf,
     Amd,
+    #[default]
     Scotch,
 }
 
@@ -195,7 +195,7 @@ impl std::str::FromStr for Ordering {
             "amd" => Ok(Ordering::Amd),
             "scotch" => Ok(Ordering::Scotch),
             _ => Err(format!(
-                "unknown ordering {s:?} (amf: default, reproducible; amd: reproducible; scotch: faster, not bit-reproducible)"
+                "unknown ordering {s:?} (scotch: default, fastest; amf or amd: slower; all three reproducible)"
             )),
         }
     }
@@ -220,8 +220,9 @@ pub fn criterion_from_arg(arg: &str, exponent: Option<f64>) -> Result<CriterionC
 /// Default Ipopt settings of pedalopt (documented in README and `docs/CRITERIA.md`): tol
 /// 1e-6, the exact Hessian of the Lagrangian when every criterion term provides second
 /// derivatives (else limited-memory BFGS), the monotone (Fiacco–McCormick) barrier update,
-/// MUMPS with the approximate-minimum-fill ordering (`mumps_pivot_order` 2) and without its
-/// permuting (maximum-transversal) scaling (`mumps_permuting_scaling` 0).
+/// MUMPS with the nested-dissection ordering SCOTCH, single-threaded (`mumps_pivot_order` 3,
+/// see [`Ordering`] and [`crate::solver::process`]) and without its permuting
+/// (maximum-transversal) scaling (`mumps_permuting_scaling` 0).
 ///
 /// Measured at N = 50 Hermite–Simpson from the default guess on the 2-core development
 /// machine (2026-12-13):
@@ -243,7 +244,7 @@ pub fn default_ipopt(tol: f64, max_iter: u32) -> IpoptSettings {
         mu_strategy: crate::solver::MuStrategy::Monotone,
         ..IpoptSettings::default()
     }
-    .with_int_option("mumps_pivot_order", 2)
+    .with_int_option("mumps_pivot_order", Ordering::default().pivot_order())
     .with_int_option("mumps_permuting_scaling", 0)
 }
 

@@ -703,6 +703,7 @@ pub fn solve(
 
     // Poisoning is harmless here: the lock guards no data, only exclusive use of Ipopt/MUMPS.
     let _lock = SOLVE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    super::process::before_solve();
     IN_SOLVE.with(|flag| flag.set(true));
     let _in_solve = InSolveGuard;
 

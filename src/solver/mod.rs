@@ -37,6 +37,7 @@
 
 mod ffi;
 pub mod ipopt;
+pub mod process;
 
 pub use ipopt::{
     AlgorithmMode, CallbackError, DerivativeTest, EvalTimes, IPOPT_VERSION, IpoptOption,
