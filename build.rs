@@ -78,6 +78,10 @@ fn main() {
 
     // Dynamic only: never `static=ipopt`. See the module comment.
     println!("cargo::rustc-link-lib=dylib=ipopt");
+    // The collocation benchmark counts MUMPS factorisations by defining `dmumps_c` itself
+    // (forwarding to MUMPS's through dlsym(RTLD_NEXT)); the symbol must be in the
+    // executable's dynamic table to take precedence over the library's. Benches only.
+    println!("cargo::rustc-link-arg-benches=-Wl,--export-dynamic-symbol=dmumps_c");
 }
 
 struct PkgConfigIpopt {

@@ -118,6 +118,7 @@ fn main() {
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: commands::solve::default_ipopt(1e-6, 3000),
+        mesh_sequence: Vec::new(),
     };
     let mut reached: Option<(usize, f64)> = None;
     let mut last_objective = f64::NAN;

@@ -1,7 +1,17 @@
 //! Collocation benchmark (SPEC §10): every built-in criterion on the standard model,
-//! Hermite–Simpson, solved with pedalopt's default Ipopt settings, side by side in one run;
-//! plus the cost of one constraint and one Jacobian evaluation, and the hand-derived
-//! Jacobian against the column-coloured finite-difference one at each initial point.
+//! Hermite–Simpson, solved twice side by side in one run — with the **old defaults** (MUMPS
+//! AMF ordering, one cold solve on the final mesh: pedalopt before 2026-12-15) and with the
+//! **new defaults** (SCOTCH ordering single-threaded, the default mesh sequence with warm
+//! starts: `pedalopt solve`'s path) — with CPU time of the solving thread, iterations, MUMPS
+//! factorisations per iteration (counted by intercepting `dmumps_c`, see below) and the
+//! objectives' relative difference; plus the cost of one constraint and one Jacobian
+//! evaluation, and the hand-derived Jacobian against the column-coloured finite-difference
+//! one at each initial point.
+//!
+//! Factorisations: this binary defines `dmumps_c` (exported to the dynamic symbol table by
+//! `build.rs`), so Ipopt's calls reach it first; it counts the calls whose `job` includes a
+//! numerical factorisation (2, 4, 5, 6) and forwards every call to MUMPS's own `dmumps_c`
+//! (`dlsym(RTLD_NEXT)`). Nothing else in pedalopt does this.
 //!
 //! ```text
 //! cargo bench --bench collocation                      # all criteria, N = 100, + TRACKING N = 31
@@ -13,13 +23,12 @@
 //! - `PEDALOPT_BENCH_NODES` / `--nodes N`: mesh intervals (default 100).
 //! - `PEDALOPT_BENCH_CRITERIA` / `--criteria A,B`: presets (default TRACKING, STRESS, ACT,
 //!   ENERGY, SMOOTH-ENERGY, FDOT; STRESS and ACT with exponent 10). The 31-node TRACKING row
-//!   is added whenever TRACKING is selected (`PEDALOPT_BENCH_TRACKING31=0` drops it).
+//!   is added whenever TRACKING is selected, and a 50-node ACT row whenever ACT is
+//!   (`PEDALOPT_BENCH_TRACKING31=0` drops both).
 //! - `PEDALOPT_BENCH_FD_REPS` (default 3): finite-difference Jacobians timed per criterion.
 //! - `PEDALOPT_BENCH_EVAL_REPS` (default 50): analytic evaluations timed per measurement.
 //! - `PEDALOPT_BENCH_MODEL` (default `models/standard.toml`).
-//! - `PEDALOPT_BENCH_MUMPS_PIVOT_ORDER`: override `mumps_pivot_order` of `default_ipopt`
-//!   (2, AMF). With 5 (METIS), 3 (SCOTCH) or 7 (automatic) Debian's MUMPS gave different
-//!   iterates on repeated identical solves; 2 and 0 gave identical ones. Unset = `default_ipopt`.
+//! - `PEDALOPT_BENCH_OLD=0`: skip the old-defaults solves.
 //!
 //! Times are wall-clock on whatever machine runs this; the solves are single-threaded (Ipopt
 //! and MUMPS serial, evaluations serial).
@@ -35,7 +44,10 @@ use pedalopt::solve::{GuessSource, SolveSettings, build_nlp};
 use pedalopt::solver::{IPOPT_VERSION, IpoptSettings, IterationInfo};
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;
+use std::ffi::{c_char, c_void};
 use std::path::Path;
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 use std::time::Instant;
 
 const ALL: [&str; 6] = [
@@ -54,6 +66,7 @@ struct Config {
     fd_reps: usize,
     eval_reps: usize,
     model: String,
+    old: bool,
 }
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
@@ -80,8 +93,10 @@ fn config() -> Config {
         tracking31: env_or("PEDALOPT_BENCH_TRACKING31", 1u32) != 0,
         fd_reps: env_or("PEDALOPT_BENCH_FD_REPS", 3usize).max(1),
         eval_reps: env_or("PEDALOPT_BENCH_EVAL_REPS", 50usize).max(1),
-        model: std::env::var("PEDALOPT_BENCH_MODEL")
-            .unwrap_or_else(|_| "models/standard.toml".into()),
+        model: std::env::var("PEDALOPT_BENCH_MODEL").unwrap_or_else(|_| {
+            concat!(env!("CARGO_MANIFEST_DIR"), "/models/standard.toml").into()
+        }),
+        old: env_or("PEDALOPT_BENCH_OLD", 1u32) != 0,
     };
     // `cargo bench` passes `--bench`; accept `--nodes N` and `--criteria A,B` too.
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -106,17 +121,50 @@ fn config() -> Config {
     c
 }
 
-/// `default_ipopt(1e-6, 3000)`, with the optional pivot-order override.
-fn ipopt_settings() -> IpoptSettings {
-    let mut s = default_ipopt(1e-6, 3000);
-    if let Ok(v) = std::env::var("PEDALOPT_BENCH_MUMPS_PIVOT_ORDER") {
-        let order: i32 = v
-            .trim()
-            .parse()
-            .expect("PEDALOPT_BENCH_MUMPS_PIVOT_ORDER takes an integer");
-        s = s.with_int_option("mumps_pivot_order", order);
+/// The settings of one side of the comparison.
+#[derive(Clone, Copy, PartialEq)]
+enum Defaults {
+    /// AMF ordering, one cold solve (pedalopt's defaults before 2026-12-15).
+    Old,
+    /// `default_ipopt` (SCOTCH) and `default_mesh_sequence` (`pedalopt solve`'s path).
+    New,
+}
+
+fn ipopt_settings(d: Defaults) -> IpoptSettings {
+    let s = default_ipopt(1e-6, 3000);
+    match d {
+        Defaults::Old => s.with_int_option("mumps_pivot_order", 2),
+        Defaults::New => s,
     }
-    s
+}
+
+static FACTORISATIONS: AtomicUsize = AtomicUsize::new(0);
+static MUMPS_CALLS: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts MUMPS factorisations and forwards to MUMPS (see the module docs).
+///
+/// # Safety
+/// Called by Ipopt with a valid `DMUMPS_STRUC_C` (whose fields begin `sym, par, job`, 32-bit
+/// integers in Debian's build).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dmumps_c(id: *mut c_void) {
+    unsafe extern "C" {
+        fn dlsym(handle: *mut c_void, symbol: *const c_char) -> *mut c_void;
+    }
+    static REAL: OnceLock<usize> = OnceLock::new();
+    let real = *REAL.get_or_init(|| {
+        // RTLD_NEXT is ((void *) -1) in glibc.
+        let f = unsafe { dlsym(usize::MAX as *mut c_void, c"dmumps_c".as_ptr()) };
+        assert!(!f.is_null(), "MUMPS's dmumps_c not found");
+        f as usize
+    });
+    let job = unsafe { *(id as *const i32).add(2) };
+    MUMPS_CALLS.fetch_add(1, AtomicOrdering::Relaxed);
+    if matches!(job, 2 | 4 | 5 | 6) {
+        FACTORISATIONS.fetch_add(1, AtomicOrdering::Relaxed);
+    }
+    let f: unsafe extern "C" fn(*mut c_void) = unsafe { std::mem::transmute(real) };
+    unsafe { f(id) }
 }
 
 fn criterion(name: &str) -> CriterionConfig {
@@ -135,7 +183,8 @@ fn build(
         intervals: nodes,
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
-        ipopt: ipopt_settings(),
+        ipopt: ipopt_settings(Defaults::New),
+        mesh_sequence: Vec::new(),
     };
     let start = Instant::now();
     let (nlp, _) =
@@ -195,10 +244,8 @@ fn time_jacobians(nlp: &mut CollocationNlp<PedalingDae>, cfg: &Config) -> Jacobi
     }
 }
 
-struct Row {
-    name: String,
-    nodes: usize,
-    variables: usize,
+/// One solve of one side of the comparison.
+struct Side {
     status: String,
     success: bool,
     iterations: usize,
@@ -207,10 +254,123 @@ struct Row {
     waited: f64,
     eval_share: f64,
     objective: f64,
-    setup: f64,
-    jac: JacobianTiming,
+    factorisations: usize,
+    regularised: usize,
+    stages: String,
     jacobian_count: usize,
     exact_hessian: bool,
+}
+
+struct Row {
+    name: String,
+    nodes: usize,
+    variables: usize,
+    setup: f64,
+    jac: JacobianTiming,
+    old: Option<Side>,
+    new: Side,
+}
+
+fn solve_side(
+    sys: &System,
+    reference: &ReferenceSet,
+    name: &str,
+    nodes: usize,
+    defaults: Defaults,
+) -> Side {
+    let label = format!(
+        "{name} N={nodes} {}",
+        if defaults == Defaults::Old {
+            "old"
+        } else {
+            "new"
+        }
+    );
+    println!("[{label}] solving (tol 1e-6, max 3000 iterations) …");
+    let mut last = Instant::now();
+    let mut progress = |it: &IterationInfo| {
+        if last.elapsed().as_secs_f64() >= 5.0 {
+            last = Instant::now();
+            println!(
+                "[{label}]   iteration {:>4}  {:>7.1} s  objective {:.6e}  inf_pr {:.2e}  inf_du {:.2e}",
+                it.iteration,
+                it.elapsed_seconds,
+                it.objective,
+                it.primal_infeasibility,
+                it.dual_infeasibility
+            );
+        }
+        true
+    };
+    // The same path as `pedalopt solve`: the criterion's Hessian choice, for p > 3 from the
+    // default guess the exponent homotopy, and (new defaults) the mesh sequence; the report
+    // sums iterations, times and evaluation times over all stages.
+    let settings = SolveSettings {
+        criterion: criterion(name),
+        intervals: nodes,
+        scheme: Scheme::HermiteSimpson,
+        guess: GuessSource::Default,
+        ipopt: ipopt_settings(defaults),
+        mesh_sequence: match defaults {
+            Defaults::Old => Vec::new(),
+            Defaults::New => pedalopt::solve::default_mesh_sequence(nodes),
+        },
+    };
+    let before = thread_times();
+    let f0 = FACTORISATIONS.load(AtomicOrdering::Relaxed);
+    let outcome = pedalopt::solve::solve(sys, &settings, reference, Some(&mut progress))
+        .unwrap_or_else(|e| panic!("{label}: solver input error: {e}"));
+    let factorisations = FACTORISATIONS.load(AtomicOrdering::Relaxed) - f0;
+    let (cpu, waited) = match (before, thread_times()) {
+        (Some(a), Some(b)) => (b.0 - a.0, b.1 - a.1),
+        _ => (f64::NAN, f64::NAN),
+    };
+    if let Some(c) = &outcome.continuation {
+        println!(
+            "[{label}] of which the exponent homotopy stage p = {}: {} after {} iterations in {:.2} s",
+            c.exponent, c.status, c.iterations, c.seconds
+        );
+    }
+    let stages = outcome
+        .stages
+        .iter()
+        .map(|m| format!("{}:{}", m.intervals, m.iterations))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let report = &outcome.report;
+    let e = &report.evaluation_seconds;
+    println!(
+        "[{label}] {} after {} iterations ({stages}) in {:.2} s (CPU {cpu:.2} s, waited for a CPU {waited:.2} s); {factorisations} factorisations; evaluations {:.2} s = {:.1} % (f {}×, ∇f {}×, g {}× {:.2} s, J {}× {:.2} s, H {}× {:.2} s); objective {:.9e}",
+        report.status,
+        report.iterations,
+        report.wall_seconds,
+        e.total(),
+        100.0 * report.evaluation_share(),
+        e.objective_count,
+        e.gradient_count,
+        e.constraints_count,
+        e.constraints,
+        e.jacobian_count,
+        e.jacobian,
+        e.hessian_count,
+        e.hessian,
+        outcome.objective
+    );
+    Side {
+        status: report.status.to_string(),
+        success: report.is_success(),
+        iterations: report.iterations,
+        wall: report.wall_seconds,
+        cpu,
+        waited,
+        eval_share: report.evaluation_share(),
+        objective: outcome.objective,
+        factorisations,
+        regularised: report.regularised_iterations,
+        stages,
+        jacobian_count: e.jacobian_count,
+        exact_hessian: e.hessian_count > 0,
+    }
 }
 
 fn run_one(sys: &System, reference: &ReferenceSet, name: &str, nodes: usize, cfg: &Config) -> Row {
@@ -239,82 +399,19 @@ fn run_one(sys: &System, reference: &ReferenceSet, name: &str, nodes: usize, cfg
         jac.central / jac.analytic,
         jac.colours
     );
-    println!("[{label}] solving (tol 1e-6, max 3000 iterations) …");
-    let mut last = Instant::now();
-    let mut progress = |it: &IterationInfo| {
-        if last.elapsed().as_secs_f64() >= 5.0 {
-            last = Instant::now();
-            println!(
-                "[{label}]   iteration {:>4}  {:>7.1} s  objective {:.6e}  inf_pr {:.2e}  inf_du {:.2e}",
-                it.iteration,
-                it.elapsed_seconds,
-                it.objective,
-                it.primal_infeasibility,
-                it.dual_infeasibility
-            );
-        }
-        true
-    };
-    let before = thread_times();
-    // The same path as `pedalopt solve`: the criterion's Hessian choice and, for p > 3 from
-    // the default guess, the exponent homotopy (`pedalopt::solve::solve` already adds its
-    // stage to the report's iterations, wall time and evaluation times).
-    let settings = SolveSettings {
-        criterion: criterion(name),
-        intervals: nodes,
-        scheme: Scheme::HermiteSimpson,
-        guess: GuessSource::Default,
-        ipopt: ipopt_settings(),
-    };
     drop(nlp);
-    let outcome = pedalopt::solve::solve(sys, &settings, reference, Some(&mut progress))
-        .unwrap_or_else(|e| panic!("{label}: solver input error: {e}"));
-    let stage = outcome.continuation.clone();
-    let report = outcome.report;
-    if let Some(c) = &stage {
-        println!(
-            "[{label}] of which the exponent homotopy stage p = {}: {} after {} iterations in {:.2} s",
-            c.exponent, c.status, c.iterations, c.seconds
-        );
-    }
-    let (cpu, waited) = match (before, thread_times()) {
-        (Some(a), Some(b)) => (b.0 - a.0, b.1 - a.1),
-        _ => (f64::NAN, f64::NAN),
-    };
-    let e = &report.evaluation_seconds;
-    println!(
-        "[{label}] {} after {} iterations in {:.2} s (CPU {cpu:.2} s, waited for a CPU {waited:.2} s); evaluations {:.2} s = {:.1} % (f {}×, ∇f {}×, g {}× {:.2} s, J {}× {:.2} s, H {}× {:.2} s); objective {:.6e}",
-        report.status,
-        report.iterations,
-        report.wall_seconds,
-        e.total(),
-        100.0 * report.evaluation_share(),
-        e.objective_count,
-        e.gradient_count,
-        e.constraints_count,
-        e.constraints,
-        e.jacobian_count,
-        e.jacobian,
-        e.hessian_count,
-        e.hessian,
-        report.objective
-    );
+    let old = cfg
+        .old
+        .then(|| solve_side(sys, reference, name, nodes, Defaults::Old));
+    let new = solve_side(sys, reference, name, nodes, Defaults::New);
     Row {
         name: name.to_string(),
         nodes,
         variables,
-        status: report.status.to_string(),
-        success: report.is_success(),
-        iterations: report.iterations,
-        wall: report.wall_seconds,
-        cpu,
-        waited,
-        eval_share: report.evaluation_share(),
-        objective: report.objective,
         setup,
         jac,
-        jacobian_count: e.jacobian_count,
-        exact_hessian: e.hessian_count > 0,
+        old,
+        new,
     }
 }
 
@@ -378,12 +475,8 @@ fn main() {
     let reference =
         pedalopt::outputs::load_reference(None, sys.model.crank_length).expect("reference data");
     println!(
-        "pedalopt collocation benchmark — model {}, Hermite–Simpson, Ipopt {IPOPT_VERSION} (default_ipopt(1e-6, 3000): exact Hessian if the problem provides one, else L-BFGS; MUMPS{})",
+        "pedalopt collocation benchmark — model {}, Hermite–Simpson, Ipopt {IPOPT_VERSION}, default_ipopt(1e-6, 3000) (exact Hessian if the problem provides one, else L-BFGS; mumps_permuting_scaling 0); old = AMF ordering + one cold solve, new = SCOTCH (1 thread) + mesh sequence",
         cfg.model,
-        match std::env::var("PEDALOPT_BENCH_MUMPS_PIVOT_ORDER") {
-            Ok(v) => format!(", mumps_pivot_order overridden to {}", v.trim()),
-            Err(_) => ", AMF ordering (mumps_pivot_order 2), mumps_permuting_scaling 0".into(),
-        }
     );
     println!(
         "criteria {:?} at N = {}{}; {} logical CPUs",
@@ -407,6 +500,9 @@ fn main() {
         if c == "TRACKING" && cfg.tracking31 && cfg.nodes != 31 {
             runs.push((c.clone(), 31));
         }
+        if c == "ACT" && cfg.tracking31 && cfg.nodes != 50 {
+            runs.push((c.clone(), 50));
+        }
         runs.push((c.clone(), cfg.nodes));
     }
     let mut rows = Vec::new();
@@ -421,82 +517,106 @@ fn main() {
     }
 
     println!(
-        "\n=== Summary (Hermite–Simpson, tol 1e-6; Jacobian times at the initial point, fresh x) ==="
+        "\n=== Summary (Hermite–Simpson, tol 1e-6; CPU = the solving thread's CPU time; fact/it = MUMPS factorisations per iteration; Jacobian times at the initial point, fresh x) ==="
     );
     println!(
-        "{:<14} {:>4} {:>6} {:<6} {:<22} {:>5} {:>8} {:>7} {:>7} {:>7} {:>13} {:>7} {:>9} {:>9} {:>6} {:>6} {:>7}",
+        "{:<14} {:>4} {:>6} {:<4} {:<6} {:>5} {:>8} {:>7} {:>7} {:>6} {:>7} {:>13} {:>10} {:<18} {:>7} {:>9} {:>6}",
         "criterion",
         "N",
         "vars",
+        "side",
         "hess",
-        "status",
         "iter",
         "wall s",
         "cpu s",
         "wait s",
         "eval %",
+        "fact/it",
         "objective",
+        "rel. diff",
+        "stages N:iter",
         "jac ms",
-        "FDfwd ms",
         "FDctr ms",
-        "fwd/a",
-        "ctr/a",
-        "colours"
+        "ctr/a"
     );
     for r in &rows {
-        println!(
-            "{:<14} {:>4} {:>6} {:<6} {:<22} {:>5} {:>8.2} {:>7.2} {:>7.2} {:>7.1} {:>13.6e} {:>7.2} {:>9.1} {:>9.1} {:>6.0} {:>6.0} {:>7}",
-            r.name,
-            r.nodes,
-            r.variables,
-            if r.exact_hessian { "exact" } else { "L-BFGS" },
-            r.status,
-            r.iterations,
-            r.wall,
-            r.cpu,
-            r.waited,
-            100.0 * r.eval_share,
-            r.objective,
-            1e3 * r.jac.analytic,
-            1e3 * r.jac.forward,
-            1e3 * r.jac.central,
-            r.jac.forward / r.jac.analytic,
-            r.jac.central / r.jac.analytic,
-            r.jac.colours
-        );
+        let reference_objective = r.old.as_ref().map(|o| o.objective);
+        for (side, x) in [("old", r.old.as_ref()), ("new", Some(&r.new))] {
+            let Some(x) = x else { continue };
+            println!(
+                "{:<14} {:>4} {:>6} {:<4} {:<6} {:>5} {:>8.2} {:>7.2} {:>7.2} {:>6.1} {:>7.2} {:>13.6e} {:>10} {:<18} {:>7.2} {:>9.1} {:>6.0}{}",
+                r.name,
+                r.nodes,
+                r.variables,
+                side,
+                if x.exact_hessian { "exact" } else { "L-BFGS" },
+                x.iterations,
+                x.wall,
+                x.cpu,
+                x.waited,
+                100.0 * x.eval_share,
+                x.factorisations as f64 / x.iterations.max(1) as f64,
+                x.objective,
+                match (side, reference_objective) {
+                    ("new", Some(o)) => format!("{:+.1e}", (x.objective - o) / o.abs()),
+                    _ => "-".into(),
+                },
+                x.stages,
+                1e3 * r.jac.analytic,
+                1e3 * r.jac.central,
+                r.jac.central / r.jac.analytic,
+                if x.success {
+                    String::new()
+                } else {
+                    format!("  {}", x.status)
+                }
+            );
+        }
+    }
+    println!("\n=== Ratios old / new (same run, side by side) ===");
+    for r in &rows {
+        if let Some(o) = &r.old {
+            println!(
+                "  {:<14} N={:<3}: CPU {:>7.2} / {:>6.2} s = {:>5.1}x; iterations {:>4} / {:>4}; factorisations per iteration {:.2} / {:.2}; iterations with inertia correction {} / {}",
+                r.name,
+                r.nodes,
+                o.cpu,
+                r.new.cpu,
+                o.cpu / r.new.cpu,
+                o.iterations,
+                r.new.iterations,
+                o.factorisations as f64 / o.iterations.max(1) as f64,
+                r.new.factorisations as f64 / r.new.iterations.max(1) as f64,
+                o.regularised,
+                r.new.regularised
+            );
+        }
     }
 
-    println!("\n=== SPEC §10 goals ===");
-    let yes = |b: bool| if b { "met" } else { "NOT met" };
     println!(
-        "  (judged on wall time; CPU time in brackets, which excludes waiting for a CPU on a loaded machine)"
+        "\n=== Goals (issue: every criterion at N = 100 under 10 s CPU on one core; TRACKING N = 31 under 2 s; ACT10 N = 50 under 5 s) ==="
     );
-    for r in rows.iter().filter(|r| r.nodes == 100) {
-        println!(
-            "  {:<14} N=100: converged {:<3}  wall {:>7.2} s (cpu {:>6.2}) < 10 s: {:<7}  evaluations {:>5.1} % < 10 %: {}",
-            r.name,
-            if r.success { "yes" } else { "no" },
-            r.wall,
-            r.cpu,
-            yes(r.success && r.wall < 10.0),
-            100.0 * r.eval_share,
-            yes(r.eval_share < 0.10)
-        );
-    }
-    if !rows.iter().any(|r| r.nodes == 100) {
-        println!("  (no N = 100 rows in this run; the < 10 s goal is stated for N = 100)");
-    }
-    for r in rows
-        .iter()
-        .filter(|r| r.name == "TRACKING" && r.nodes == 31)
-    {
-        println!(
-            "  TRACKING       N=31:  converged {:<3}  wall {:>7.2} s (cpu {:>6.2}) < 2 s:  {}",
-            if r.success { "yes" } else { "no" },
-            r.wall,
-            r.cpu,
-            yes(r.success && r.wall < 2.0)
-        );
+    let yes = |b: bool| if b { "met" } else { "NOT met" };
+    for r in &rows {
+        let limit = match (r.name.as_str(), r.nodes) {
+            (_, 100) => Some(10.0),
+            ("TRACKING", 31) => Some(2.0),
+            ("ACT", 50) => Some(5.0),
+            _ => None,
+        };
+        if let Some(limit) = limit {
+            println!(
+                "  {:<14} N={:<3}: converged {:<3}  CPU {:>6.2} s (wall {:>6.2} s) < {limit} s: {:<7}  evaluations {:>5.1} % < 10 %: {}",
+                r.name,
+                r.nodes,
+                if r.new.success { "yes" } else { "no" },
+                r.new.cpu,
+                r.new.wall,
+                yes(r.new.success && r.new.cpu < limit),
+                100.0 * r.new.eval_share,
+                yes(r.new.eval_share < 0.10)
+            );
+        }
     }
     println!(
         "  (setup — reference kinematics and static-optimisation guess — is outside the solve time: {})",
@@ -506,15 +626,15 @@ fn main() {
             .join(", ")
     );
     println!(
-        "\nProjection, not measured: the same iterations with central-FD Jacobians would add (FDctr − jac) × Jacobian evaluations:"
+        "\nProjection, not measured: the new solves with central-FD Jacobians would add (FDctr − jac) × Jacobian evaluations:"
     );
     for r in &rows {
-        let extra = (r.jac.central - r.jac.analytic) * r.jacobian_count as f64;
+        let extra = (r.jac.central - r.jac.analytic) * r.new.jacobian_count as f64;
         println!(
             "  {:<14} N={:<3}: {} Jacobians × {:.3} s ≈ +{:.0} s",
             r.name,
             r.nodes,
-            r.jacobian_count,
+            r.new.jacobian_count,
             r.jac.central - r.jac.analytic,
             extra
         );

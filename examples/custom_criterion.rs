@@ -69,6 +69,7 @@ fn main() -> Result<(), String> {
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: default_ipopt(1e-6, 3000),
+        mesh_sequence: Vec::new(),
     };
     let out = solve_with_terms(&sys, terms, &settings, &reference, None)?;
     println!("status: {}", out.report.status);

@@ -83,6 +83,13 @@ enum Command {
         /// faster here), amf or amd (the older choices). All three are bit-reproducible.
         #[arg(long, default_value = "scotch")]
         ordering: pedalopt::commands::solve::Ordering,
+        /// Coarser meshes solved first, each warm-starting the next, e.g. 25,50 before
+        /// --nodes 100 (default: 13,50 for 100, 13,25 for 50, 16 for 31; none with --guess).
+        #[arg(long, value_delimiter = ',')]
+        mesh_sequence: Option<Vec<usize>>,
+        /// One cold solve on the final mesh (no mesh sequence).
+        #[arg(long)]
+        no_sequence: bool,
         #[arg(long)]
         quiet: bool,
     },
@@ -310,6 +317,8 @@ fn main() {
             max_iter,
             reference,
             ordering,
+            mesh_sequence,
+            no_sequence,
             quiet,
         } => commands::solve::run(&commands::solve::SolveArgs {
             model,
@@ -324,6 +333,8 @@ fn main() {
             quiet,
             reference,
             ordering,
+            mesh_sequence,
+            no_sequence,
         }),
         Command::CheckDerivatives {
             model,

@@ -19,11 +19,110 @@ pub use crate::criteria::{CurveReference, tracked_channel};
 pub enum GuessSource {
     /// Reference kinematics + static optimisation (the default).
     Default,
-    /// Point variables of a previous solution (any mesh: interpolated in time).
+    /// Point variables of a previous solution (any mesh: interpolated linearly in time), e.g.
+    /// a forward simulation or an annealing result.
     Points {
         times: Vec<f64>,
         values: Vec<Vec<f64>>,
     },
+    /// A collocation solution: copied when its mesh is the target mesh, else resampled
+    /// consistently with its scheme ([`crate::transcription::resample`]).
+    Mesh(MeshGuess),
+}
+
+/// A collocation solution used as the initial guess (see [`GuessSource::Mesh`]).
+#[derive(Debug, Clone)]
+pub struct MeshGuess {
+    pub scheme: Scheme,
+    pub intervals: usize,
+    /// Point vectors in the transcription's point order.
+    pub points: Vec<Vec<f64>>,
+    /// Final multipliers of that solve (Ipopt's convention), used when the mesh is the
+    /// target mesh and `warm` is set.
+    pub multipliers: Option<crate::solver::Multipliers>,
+    /// Start Ipopt's barrier near the solution ([`warm_barrier`]) instead of from its
+    /// defaults: right when the guess is an optimum of the same criterion on this or a
+    /// coarser mesh, wrong when it is far from the new optimum (e.g. the p = 3 stage of the
+    /// exponent homotopy).
+    pub warm: bool,
+}
+
+/// Ipopt options of a warm-started solve: a small initial barrier parameter and small
+/// pushes of the starting point away from its bounds, so that an interior-point method
+/// started at (or near) an optimum does not first walk away from it; with starting
+/// multipliers (`with_multipliers`) also `warm_start_init_point` and its bound pushes.
+///
+/// [`WARM_MU`] = 1e-8 was measured against 1e-6 (the default tolerance) for all six
+/// criteria at N = 100 with the default mesh sequence (2026-12-15): 1e-6 leaves the barrier
+/// so strong for these problems' O(0.01–1) objectives that the warm start first walks away
+/// from the coarse optimum (ENERGY: objective 0.7768 → 0.7818 in the first iteration), and
+/// it ends at *higher* objectives (STRESS10 0.0082915 vs 0.0080816, ACT10 0.044749 vs
+/// 0.044569, FDOT 0.0099952 vs 0.0098508), in similar or fewer iterations.
+pub fn warm_barrier(settings: IpoptSettings, with_multipliers: bool) -> IpoptSettings {
+    let s = settings
+        .with_num_option("mu_init", WARM_MU)
+        .with_num_option("bound_push", WARM_MU)
+        .with_num_option("bound_frac", WARM_MU);
+    if with_multipliers {
+        s.with_str_option("warm_start_init_point", "yes")
+            .with_num_option("warm_start_bound_push", WARM_MU)
+            .with_num_option("warm_start_bound_frac", WARM_MU)
+            .with_num_option("warm_start_slack_bound_push", WARM_MU)
+            .with_num_option("warm_start_slack_bound_frac", WARM_MU)
+            .with_num_option("warm_start_mult_bound_push", WARM_MU)
+    } else {
+        s
+    }
+}
+
+/// Initial barrier parameter and bound push of a warm start ([`warm_barrier`]).
+pub const WARM_MU: f64 = 1e-8;
+
+/// The default chain of coarser meshes solved before `intervals`
+/// ([`SolveSettings::mesh_sequence`]): of the halving chain intervals/2, /4, … (rounded up,
+/// down to [`MIN_SEQUENCE_INTERVALS`]), the coarsest, every second one above it (steps of
+/// about 4×) and intervals/2 — e.g. 100 → [13, 50], 200 → [13, 50, 100], 50 → [13, 25],
+/// 31 → [16], 20 → [].
+///
+/// Measured at N = 100 from the default guess (2026-12-15, one run each, iterations summed
+/// over the stages; TRACKING / ACT10 / ENERGY): [13, 25, 50] 207 / 167 / 244,
+/// [13, 50] 149 / 137 / 205, [25, 50] 119 / 158 / 296, [50] 107 / 135 / 194 iterations, with
+/// CPU times [13, 50] the lowest of the four for all three (9.1 / 10.2 / 18.8 s on a loaded
+/// 2-core machine): the coarsest stage, cold, is cheap, and a warm start pays when the
+/// previous mesh is close (a 4× step from 13 intervals is close enough, a 2× step from 50 to
+/// 100 needs 15–70 iterations).
+pub fn default_mesh_sequence(intervals: usize) -> Vec<usize> {
+    let mut chain = Vec::new();
+    let mut n = intervals;
+    while n.div_ceil(2) >= MIN_SEQUENCE_INTERVALS && n.div_ceil(2) < n {
+        n = n.div_ceil(2);
+        chain.push(n);
+    }
+    chain.reverse();
+    let last = chain.len().saturating_sub(1);
+    chain
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i % 2 == 0 || i == last)
+        .map(|(_, &n)| n)
+        .collect()
+}
+
+/// Coarsest mesh of the default sequence.
+pub const MIN_SEQUENCE_INTERVALS: usize = 12;
+
+/// One stage of a mesh sequence (or the only stage of a cold solve).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MeshStage {
+    pub intervals: usize,
+    pub status: String,
+    pub iterations: usize,
+    /// Wall time of the stage (setup and guess included).
+    pub seconds: f64,
+    pub objective: f64,
+    /// Iterations whose step needed a Hessian regularisation (an inertia correction: at least
+    /// one extra factorisation).
+    pub regularised_iterations: usize,
 }
 
 /// Settings of one collocation solve.
@@ -34,6 +133,10 @@ pub struct SolveSettings {
     pub scheme: Scheme,
     pub guess: GuessSource,
     pub ipopt: IpoptSettings,
+    /// Coarser meshes (intervals, increasing, each below `intervals`) solved first, each
+    /// warm-started from the previous one, the first from `guess`; empty: one cold solve.
+    /// [`default_mesh_sequence`] is the command line's default.
+    pub mesh_sequence: Vec<usize>,
 }
 
 impl SolveSettings {
@@ -62,6 +165,8 @@ pub struct SolveOutcome {
     pub setup_seconds: f64,
     /// Set when the default guess went through the exponent homotopy (see [`solve`]).
     pub continuation: Option<Continuation>,
+    /// The meshes solved, coarsest first, the last being this outcome's (see [`solve`]).
+    pub stages: Vec<MeshStage>,
 }
 
 /// Linear interpolation of point vectors given at `times` (periodic over `period`).
@@ -156,6 +261,39 @@ pub fn build_nlp_with_terms(
                 None,
             )
         }
+        GuessSource::Mesh(g) => {
+            if g.points.iter().any(|v| v.len() != layout.n_vars) {
+                return Err(format!(
+                    "guess points must have {} variables each",
+                    layout.n_vars
+                ));
+            }
+            if g.scheme == settings.scheme && g.intervals == settings.intervals {
+                if g.points.len() != t.n_points {
+                    return Err(format!(
+                        "the guess has {} points; a {} mesh of {} intervals has {}",
+                        g.points.len(),
+                        settings.scheme.name(),
+                        settings.intervals,
+                        t.n_points
+                    ));
+                }
+                (g.points.clone(), None)
+            } else {
+                let offsets = match &t.boundary {
+                    Boundary::Periodic { state_offsets, .. } => state_offsets.clone(),
+                    Boundary::Open { .. } => unreachable!("the pedaling problem is periodic"),
+                };
+                let from = crate::transcription::MeshSolution {
+                    scheme: g.scheme,
+                    n_intervals: g.intervals,
+                    duration: period,
+                    state_offsets: Some(&offsets),
+                    points: &g.points,
+                };
+                (crate::transcription::resample(&t.dae, &from, &times)?, None)
+            }
+        }
     };
     let mut x0: Vec<f64> = points.into_iter().flatten().collect();
     // Respect the bounds (Ipopt would push the point inside anyway; do it visibly here).
@@ -228,7 +366,120 @@ pub const CONTINUATION_EXPONENT: f64 = 3.0;
 /// steep that Ipopt's Newton steps stall — measured: STRESS10 N = 50 did not converge in
 /// 3 CPU-minutes directly, and took 41 + 55 iterations, 5.7 + 6.9 s, with the homotopy). The
 /// returned report counts the iterations and wall time of both stages.
+///
+/// With a [`SolveSettings::mesh_sequence`], the coarser meshes are solved first (the first
+/// from `settings.guess`, with the homotopy above when that is the default guess), each
+/// stage's optimum the warm-started guess of the next ([`GuessSource::Mesh`] with
+/// [`warm_barrier`]); the outcome is the last stage's, with iterations and times summed and
+/// every stage listed in [`SolveOutcome::stages`]. A stage that does not converge is reported
+/// and the next stage starts from the same guess as that stage did.
 pub fn solve(
+    sys: &System,
+    settings: &SolveSettings,
+    reference: &ReferenceSet,
+    mut progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+) -> Result<SolveOutcome, String> {
+    check_mesh_sequence(&settings.mesh_sequence, settings.intervals)?;
+    let start = std::time::Instant::now();
+    let mut stages = Vec::new();
+    let mut guess = settings.guess.clone();
+    let mut totals = (0usize, 0.0f64, crate::solver::EvalTimes::default(), 0usize);
+    let mut first_guess_report = None;
+    let mut continuation = None;
+    for &n in &settings.mesh_sequence {
+        let mut stage = settings.clone();
+        stage.intervals = n;
+        stage.mesh_sequence = Vec::new();
+        stage.guess = guess.clone();
+        let t0 = std::time::Instant::now();
+        let out = {
+            let mut forward = |it: &IterationInfo| progress.as_mut().map(|p| p(it)).unwrap_or(true);
+            solve_one_mesh(sys, &stage, reference, Some(&mut forward))?
+        };
+        stages.push(MeshStage::of(&out, n, t0.elapsed().as_secs_f64()));
+        totals.0 += out.report.iterations;
+        totals.2.accumulate(&out.report.evaluation_seconds);
+        totals.3 += out.report.regularised_iterations;
+        if first_guess_report.is_none() {
+            first_guess_report = out.guess_report.clone();
+        }
+        if continuation.is_none() {
+            continuation = out.continuation.clone();
+        }
+        if out.report.is_success() {
+            guess = GuessSource::Mesh(MeshGuess::from_outcome(&out, true));
+        }
+    }
+    let mut last = settings.clone();
+    last.mesh_sequence = Vec::new();
+    last.guess = guess;
+    let t0 = std::time::Instant::now();
+    let mut out = solve_one_mesh(sys, &last, reference, progress)?;
+    stages.push(MeshStage::of(
+        &out,
+        settings.intervals,
+        t0.elapsed().as_secs_f64(),
+    ));
+    if stages.len() > 1 {
+        out.report.iterations += totals.0;
+        out.report.regularised_iterations += totals.3;
+        out.report.evaluation_seconds.accumulate(&totals.2);
+        out.report.wall_seconds = start.elapsed().as_secs_f64();
+        out.setup_seconds = 0.0;
+        out.guess_report = first_guess_report.or(out.guess_report);
+        out.continuation = continuation.or(out.continuation);
+    }
+    out.stages = stages;
+    Ok(out)
+}
+
+/// A mesh sequence must increase strictly, start at 2 or more intervals and stay below the
+/// target mesh.
+pub fn check_mesh_sequence(sequence: &[usize], intervals: usize) -> Result<(), String> {
+    let mut previous = 1;
+    for &n in sequence {
+        if n <= previous || n >= intervals {
+            return Err(format!(
+                "mesh sequence {sequence:?}: the stages must increase strictly from at least 2 \
+                 intervals and stay below the final {intervals}"
+            ));
+        }
+        previous = n;
+    }
+    Ok(())
+}
+
+impl MeshGuess {
+    /// The optimum of a solve as the guess of the next one.
+    pub fn from_outcome(out: &SolveOutcome, warm: bool) -> MeshGuess {
+        let t = &out.nlp.transcription;
+        MeshGuess {
+            scheme: t.scheme,
+            intervals: t.n_intervals,
+            points: (0..t.n_points)
+                .map(|p| out.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
+                .collect(),
+            multipliers: Some(out.report.multipliers()),
+            warm,
+        }
+    }
+}
+
+impl MeshStage {
+    fn of(out: &SolveOutcome, intervals: usize, seconds: f64) -> MeshStage {
+        MeshStage {
+            intervals,
+            status: out.report.status.to_string(),
+            iterations: out.report.iterations,
+            seconds,
+            objective: out.objective,
+            regularised_iterations: out.report.regularised_iterations,
+        }
+    }
+}
+
+/// One mesh: the exponent homotopy (above) when it applies, else one solve.
+fn solve_one_mesh(
     sys: &System,
     settings: &SolveSettings,
     reference: &ReferenceSet,
@@ -269,14 +520,7 @@ pub fn solve(
         };
         let mut second = settings.clone();
         if stage1.report.status.is_success() {
-            let t = &stage1.nlp.transcription;
-            let values = (0..t.n_points)
-                .map(|p| stage1.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
-                .collect();
-            second.guess = GuessSource::Points {
-                times: t.point_times(),
-                values,
-            };
+            second.guess = GuessSource::Mesh(MeshGuess::from_outcome(&stage1, false));
         }
         let mut out = solve_with_terms(
             sys,
@@ -286,6 +530,7 @@ pub fn solve(
             progress,
         )?;
         out.report.iterations += stage1.report.iterations;
+        out.report.regularised_iterations += stage1.report.regularised_iterations;
         out.report.wall_seconds += stage1.report.wall_seconds + out.setup_seconds;
         out.report
             .evaluation_seconds
@@ -323,7 +568,23 @@ pub fn solve_with_terms(
     let start = std::time::Instant::now();
     let (mut nlp, guess_report) = build_nlp_with_terms(sys, terms, settings, reference)?;
     let setup_seconds = start.elapsed().as_secs_f64();
-    let report = crate::solver::solve(&mut nlp, &settings.effective_ipopt(), progress)
+    let mut ipopt = settings.effective_ipopt();
+    let mut multipliers = None;
+    if let GuessSource::Mesh(g) = &settings.guess
+        && g.warm
+    {
+        let t = &nlp.transcription;
+        let same_mesh = g.scheme == settings.scheme && g.intervals == settings.intervals;
+        // Multipliers only on the same mesh: carried to a finer mesh (scaled by the quadrature
+        // weights and interpolated in time) they cost iterations, measured at N = 100 from
+        // N = 50 (e.g. ENERGY 81 vs 69, ACT10 43 vs 41 final-stage iterations).
+        multipliers = g
+            .multipliers
+            .clone()
+            .filter(|m| same_mesh && m.g.len() == t.n_g() && m.x_lower.len() == t.n_x());
+        ipopt = warm_barrier(ipopt, multipliers.is_some());
+    }
+    let report = crate::solver::solve_from(&mut nlp, &ipopt, progress, multipliers.as_ref())
         .map_err(|e| format!("solver input error: {e}"))?;
     let x = report.x.clone();
     let times = nlp.transcription.point_times();
@@ -350,5 +611,6 @@ pub fn solve_with_terms(
         guess_report,
         setup_seconds,
         continuation: None,
+        stages: Vec::new(),
     })
 }

@@ -56,6 +56,7 @@ fn solve_act(sys: &System, intervals: usize) -> (pedalopt::solve::SolveOutcome, 
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: default_ipopt(1e-6, 2000),
+        mesh_sequence: Vec::new(),
     };
     let out = solve(sys, &settings, &reference, None).unwrap();
     let t = &out.nlp.transcription;
@@ -71,6 +72,9 @@ fn solve_act(sys: &System, intervals: usize) -> (pedalopt::solve::SolveOutcome, 
         points: (0..t.n_points)
             .map(|p| out.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
             .collect(),
+        criterion: None,
+        converged: None,
+        multipliers: None,
     };
     (out, sol)
 }

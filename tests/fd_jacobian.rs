@@ -21,6 +21,7 @@ fn compare(scheme: FdScheme, nodes: usize) -> (f64, String, usize, usize) {
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: IpoptSettings::default(),
+        mesh_sequence: Vec::new(),
     };
     let (mut nlp, _) = build_nlp(&sys, &settings, &reference).expect("pedaling NLP");
     let x = nlp.initial.clone();

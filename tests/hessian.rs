@@ -26,6 +26,7 @@ fn lagrangian_hessian_matches_finite_differences() {
                 scheme,
                 guess: GuessSource::Default,
                 ipopt: Default::default(),
+                mesh_sequence: Vec::new(),
             };
             let (mut nlp, _) = build_nlp(&sys, &settings, &reference).unwrap();
             let t = &mut nlp.transcription;

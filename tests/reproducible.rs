@@ -26,6 +26,7 @@ fn solve_once(sys: &System, criterion: &str, intervals: usize) -> (Vec<f64>, usi
         scheme: Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: default_ipopt(1e-6, 3000),
+        mesh_sequence: Vec::new(),
     };
     let out = solve(sys, &settings, &reference, None).unwrap();
     assert!(
@@ -100,6 +101,40 @@ fn solves_in_separate_processes_write_identical_solutions() {
     assert!(
         files[0] == files[1],
         "solution.json differs between two runs"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_ipopt_options_file_in_the_working_directory_is_ignored() {
+    // Ipopt reads `ipopt.opt` from the working directory unless told otherwise; a stray
+    // file must not change a result (here it would stop the solve after one iteration).
+    let exe = env!("CARGO_BIN_EXE_pedalopt");
+    let dir = std::env::temp_dir().join(format!("pedalopt-optfile-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("ipopt.opt"), "max_iter 1\n").unwrap();
+    let status = std::process::Command::new(exe)
+        .current_dir(&dir)
+        .args([
+            "solve",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/models/standard.toml"),
+        ])
+        .args([
+            "--criterion",
+            "TRACKING",
+            "--nodes",
+            "10",
+            "--no-sequence",
+            "--quiet",
+        ])
+        .args(["--out", "result"])
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(
+        status.success(),
+        "the solve must converge: ipopt.opt was read"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -364,6 +364,8 @@ pub fn write_outputs(
         continuation: None,
         hessian: "none (forward shooting + simulated annealing)".into(),
         mumps_pivot_order: None,
+        mesh_stages: Vec::new(),
+        regularised_iterations: 0,
         largest_violations: vec![
             (
                 "cadence - target [rpm]".into(),

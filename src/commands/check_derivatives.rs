@@ -27,6 +27,7 @@ pub fn check(
         scheme,
         guess: GuessSource::Default,
         ipopt: Default::default(),
+        mesh_sequence: Vec::new(),
     };
     let (mut nlp, _) = build_nlp(sys, &settings, &reference)?;
     let t = &mut nlp.transcription;

@@ -519,6 +519,7 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             scheme: crate::transcription::Scheme::HermiteSimpson,
             guess,
             ipopt: super::solve::default_ipopt(1e-6, 3000),
+            mesh_sequence: Vec::new(),
         };
         eprintln!(
             "refining: collocation (N = {}) warm-started from {}",

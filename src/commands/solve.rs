@@ -24,6 +24,25 @@ pub struct SolutionFile {
     pub variables: Vec<String>,
     pub times: Vec<f64>,
     pub points: Vec<Vec<f64>>,
+    /// Collocation results: the criterion solved and whether Ipopt converged (a converged
+    /// solution of the same criterion is warm-started, see [`guess_from`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub criterion: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub converged: Option<bool>,
+    /// Collocation results: Ipopt's final multipliers in the transcription's row and column
+    /// order (`crate::transcription` module docs) — constraints `g`, lower and upper variable
+    /// bounds — for a warm start of the same mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multipliers: Option<StoredMultipliers>,
+}
+
+/// Final multipliers of a collocation solve as stored in `solution.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StoredMultipliers {
+    pub g: Vec<f64>,
+    pub x_lower: Vec<f64>,
+    pub x_upper: Vec<f64>,
 }
 
 impl SolutionFile {
@@ -72,6 +91,9 @@ impl SolutionFile {
             variables: dae_names,
             times: samples[..n].iter().map(|s| s.time - t0).collect(),
             points,
+            criterion: None,
+            converged: None,
+            multipliers: None,
         }
     }
 
@@ -134,6 +156,11 @@ pub struct SolveSummary {
     pub hessian: String,
     /// MUMPS's fill-reducing ordering (`mumps_pivot_order`: 0 AMD, 2 AMF, 3 SCOTCH), when set.
     pub mumps_pivot_order: Option<i32>,
+    /// Every mesh solved, coarsest first (the last is this result's; one entry for a cold
+    /// solve). `iterations` and `solve_seconds` above are their sums.
+    pub mesh_stages: Vec<crate::solve::MeshStage>,
+    /// Iterations (all stages) whose step needed an inertia correction.
+    pub regularised_iterations: usize,
     pub revolution: crate::analysis::RevolutionSummary,
 }
 
@@ -160,6 +187,11 @@ pub struct SolveArgs {
     pub reference: Option<PathBuf>,
     /// Fill-reducing ordering of MUMPS.
     pub ordering: Ordering,
+    /// Coarser meshes solved first (`--mesh-sequence`); `None`: the default chain
+    /// ([`crate::solve::default_mesh_sequence`]) from the default guess, none from `--guess`.
+    pub mesh_sequence: Option<Vec<usize>>,
+    /// `--no-sequence`: one cold solve on the final mesh.
+    pub no_sequence: bool,
 }
 
 /// Fill-reducing ordering MUMPS uses for the KKT factorisations (`mumps_pivot_order`).
@@ -249,6 +281,64 @@ pub fn default_ipopt(tol: f64, max_iter: u32) -> IpoptSettings {
 }
 
 /// Build the warm-start source from a file or directory.
+///
+/// A collocation solution (its scheme and mesh recorded) becomes a [`GuessSource::Mesh`]:
+/// copied onto the same mesh, resampled consistently with its scheme onto another. It is
+/// warm-started (barrier near the solution, and on the same mesh its stored multipliers)
+/// when it converged and solved the criterion `criterion`; any other result (a simulation,
+/// an annealing result, another criterion's optimum) is a primal guess with a cold barrier.
+/// `note` receives one line saying which it is.
+pub fn guess_for_criterion(
+    path: Option<&Path>,
+    sys: &System,
+    criterion: &str,
+    note: &mut dyn FnMut(String),
+) -> Result<GuessSource, String> {
+    let guess = guess_from(path, sys)?;
+    let Some(p) = path else { return Ok(guess) };
+    let s = SolutionFile::load(p)?;
+    let (Some(scheme), Some(intervals)) = (s.scheme.as_deref(), s.intervals) else {
+        note(format!(
+            "guess {}: a {} result, interpolated linearly in time (cold start)",
+            p.display(),
+            s.kind
+        ));
+        return Ok(guess);
+    };
+    let scheme: Scheme = scheme
+        .parse()
+        .map_err(|e| format!("guess {}: {e}", p.display()))?;
+    let same_criterion = s.criterion.as_deref() == Some(criterion);
+    let converged = s.converged == Some(true);
+    let warm = same_criterion && converged;
+    note(format!(
+        "guess {}: {} optimum on {} {} intervals{}",
+        p.display(),
+        s.criterion.as_deref().unwrap_or("collocation"),
+        intervals,
+        scheme.name(),
+        if warm {
+            " (same criterion, converged: warm start)"
+        } else if !converged {
+            " (did not converge: cold start from its point)"
+        } else {
+            " (another criterion: cold start from its point)"
+        }
+    ));
+    Ok(GuessSource::Mesh(crate::solve::MeshGuess {
+        scheme,
+        intervals,
+        points: s.points,
+        multipliers: s.multipliers.map(|m| crate::solver::Multipliers {
+            g: m.g,
+            x_lower: m.x_lower,
+            x_upper: m.x_upper,
+        }),
+        warm,
+    }))
+}
+
+/// Build the warm-start source from a file or directory (a primal guess, linear in time).
 pub fn guess_from(path: Option<&Path>, sys: &System) -> Result<GuessSource, String> {
     let Some(p) = path else {
         return Ok(GuessSource::Default);
@@ -323,6 +413,13 @@ pub fn write_outputs(
         variables: names,
         times,
         points,
+        criterion: Some(settings.criterion.name.clone()),
+        converged: Some(outcome.report.is_success()),
+        multipliers: Some(StoredMultipliers {
+            g: outcome.report.multipliers_g.clone(),
+            x_lower: outcome.report.multipliers_x_lower.clone(),
+            x_upper: outcome.report.multipliers_x_upper.clone(),
+        }),
     };
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)
         .map_err(|e| e.to_string())?;
@@ -387,6 +484,8 @@ pub fn write_outputs(
                 crate::solver::IpoptOption::Int(i) => Some(*i),
                 _ => None,
             }),
+        mesh_stages: outcome.stages.clone(),
+        regularised_iterations: outcome.report.regularised_iterations,
         revolution: rev,
     };
     crate::io::json::write_json_pretty(out.join("summary.json"), &summary)
@@ -417,7 +516,25 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
     let reference =
         crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
     let criterion = criterion_from_arg(&args.criterion, args.exponent)?;
-    let guess = guess_from(args.guess.as_deref(), &sys)?;
+    let guess = guess_for_criterion(args.guess.as_deref(), &sys, &criterion.name, &mut |line| {
+        if !args.quiet {
+            eprintln!("{line}")
+        }
+    })?;
+    if args.no_sequence && args.mesh_sequence.is_some() {
+        return Err("--no-sequence and --mesh-sequence exclude each other".into());
+    }
+    let mesh_sequence = match (&args.mesh_sequence, args.no_sequence, &guess) {
+        (Some(seq), _, _) => {
+            crate::solve::check_mesh_sequence(seq, args.nodes)
+                .map_err(|e| format!("--mesh-sequence: {e}"))?;
+            seq.clone()
+        }
+        (None, true, _) | (None, false, GuessSource::Points { .. } | GuessSource::Mesh(_)) => {
+            Vec::new()
+        }
+        (None, false, GuessSource::Default) => crate::solve::default_mesh_sequence(args.nodes),
+    };
     let settings = SolveSettings {
         criterion,
         intervals: args.nodes,
@@ -425,6 +542,7 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
         guess,
         ipopt: default_ipopt(args.tol, args.max_iter)
             .with_int_option("mumps_pivot_order", args.ordering.pivot_order()),
+        mesh_sequence,
     };
     let pb = progress_bar(args.quiet);
     let mut cb = |it: &IterationInfo| {
@@ -482,6 +600,27 @@ pub fn print_summary(s: &SolveSummary) {
         s.solve_seconds.unwrap_or(f64::NAN),
         100.0 * s.evaluation_share.unwrap_or(f64::NAN)
     );
+    if s.mesh_stages.len() > 1 {
+        println!(
+            "  mesh sequence: {}",
+            s.mesh_stages
+                .iter()
+                .map(|m| format!(
+                    "N = {} ({}, {} it, {:.2} s, objective {:.6e})",
+                    m.intervals,
+                    if m.status.starts_with("Solve_Succeeded") {
+                        "optimal".to_string()
+                    } else {
+                        m.status.clone()
+                    },
+                    m.iterations,
+                    m.seconds,
+                    m.objective
+                ))
+                .collect::<Vec<_>>()
+                .join(" -> ")
+        );
+    }
     println!(
         "  objective {:.6e} ({} terms: {})",
         s.objective,

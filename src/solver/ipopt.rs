@@ -319,6 +319,11 @@ impl IpoptSettings {
                 }),
             ),
         ];
+        // Ipopt reads an options file `ipopt.opt` from the working directory by default, which
+        // would let a stray file change results without a trace. Only the settings given here
+        // count: no options file (an explicit `option_file_name` in `extra_options` still
+        // wins, as it is set later).
+        options.push(("option_file_name".to_string(), s("")));
         if self.print_level == 0 {
             // `sb` ("skip banner") suppresses the copyright banner, which Ipopt prints even at
             // print_level 0.
@@ -618,6 +623,9 @@ pub struct SolveReport {
     pub objective: f64,
     /// Number of iterations (the last iteration number Ipopt reported).
     pub iterations: usize,
+    /// Iterations whose step needed a Hessian regularisation (`lg(rg)` in Ipopt's log): an
+    /// inertia correction, i.e. at least one factorisation more than the plain step.
+    pub regularised_iterations: usize,
     /// Wall time of the whole `IpoptSolve` call.
     pub wall_seconds: f64,
     /// Wall time and call counts of the problem's evaluation methods.
@@ -694,11 +702,76 @@ pub fn solve(
     settings: &IpoptSettings,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
 ) -> Result<SolveReport, SolverError> {
+    solve_from(problem, settings, progress, None)
+}
+
+/// Multipliers of an NLP in Ipopt's convention (see [`SolveReport::multipliers_g`]): the
+/// starting multipliers of a warm start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Multipliers {
+    /// Constraint multipliers λ (length m).
+    pub g: Vec<f64>,
+    /// Lower-bound multipliers z_L ≥ 0 (length n).
+    pub x_lower: Vec<f64>,
+    /// Upper-bound multipliers z_U ≥ 0 (length n).
+    pub x_upper: Vec<f64>,
+}
+
+impl SolveReport {
+    /// The final multipliers, for a later warm start.
+    pub fn multipliers(&self) -> Multipliers {
+        Multipliers {
+            g: self.multipliers_g.clone(),
+            x_lower: self.multipliers_x_lower.clone(),
+            x_upper: self.multipliers_x_upper.clone(),
+        }
+    }
+}
+
+/// [`solve`] with starting multipliers. Ipopt uses them only with the option
+/// `warm_start_init_point yes` (set it in `settings`; without it they are ignored, as Ipopt
+/// does). Lengths must be m, n and n; non-finite or negative bound multipliers are refused.
+pub fn solve_from(
+    problem: &mut dyn NlpProblem,
+    settings: &IpoptSettings,
+    progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
+    initial_multipliers: Option<&Multipliers>,
+) -> Result<SolveReport, SolverError> {
     settings.validate()?;
     if IN_SOLVE.with(Cell::get) {
         return Err(SolverError::NestedSolve);
     }
     let data = ProblemData::gather(problem, !settings.limited_memory)?;
+    if let Some(w) = initial_multipliers {
+        for (which, values, expected, nonnegative) in [
+            ("g", &w.g, data.m, false),
+            ("x_lower", &w.x_lower, data.n, true),
+            ("x_upper", &w.x_upper, data.n, true),
+        ] {
+            if values.len() != expected {
+                return Err(SolverError::DimensionMismatch {
+                    what: match which {
+                        "g" => "initial constraint multipliers",
+                        "x_lower" => "initial lower-bound multipliers",
+                        _ => "initial upper-bound multipliers",
+                    },
+                    expected,
+                    found: values.len(),
+                });
+            }
+            if let Some((index, &value)) = values
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !v.is_finite() || (nonnegative && **v < 0.0))
+            {
+                return Err(SolverError::InvalidInitialMultiplier {
+                    which,
+                    index,
+                    value,
+                });
+            }
+        }
+    }
     let options = settings.ipopt_options_with(data.scaling.is_some(), !data.hess_rows.is_empty());
 
     // Poisoning is harmless here: the lock guards no data, only exclusive use of Ipopt/MUMPS.
@@ -750,10 +823,12 @@ pub fn solve(
     let mut x = data.x0;
     let mut g = vec![f64::NAN; m];
     let mut objective = f64::NAN;
-    // Zero multipliers: they are inputs only with `warm_start_init_point yes`.
-    let mut multipliers_g = vec![0.0; m];
-    let mut multipliers_x_lower = vec![0.0; n];
-    let mut multipliers_x_upper = vec![0.0; n];
+    // Zero multipliers unless given: they are inputs only with `warm_start_init_point yes`.
+    let (mut multipliers_g, mut multipliers_x_lower, mut multipliers_x_upper) =
+        match initial_multipliers {
+            None => (vec![0.0; m], vec![0.0; n], vec![0.0; n]),
+            Some(w) => (w.g.clone(), w.x_lower.clone(), w.x_upper.clone()),
+        };
 
     let start = Instant::now();
     let mut context = Context {
@@ -770,6 +845,7 @@ pub fn solve(
         evaluation_failures: 0,
         progress_seconds: 0.0,
         iterations: 0,
+        regularised_iterations: 0,
         error: None,
     };
     let context_ptr: *mut Context<'_, '_> = &mut context;
@@ -800,6 +876,7 @@ pub fn solve(
         multipliers_x_upper,
         objective,
         iterations: context.iterations,
+        regularised_iterations: context.regularised_iterations,
         wall_seconds,
         evaluation_seconds: context.times,
         evaluation_failures: context.evaluation_failures,
@@ -1128,6 +1205,7 @@ struct Context<'p, 'c> {
     evaluation_failures: usize,
     progress_seconds: f64,
     iterations: usize,
+    regularised_iterations: usize,
     error: Option<CallbackError>,
 }
 
@@ -1419,6 +1497,9 @@ unsafe extern "C" fn intermediate(
     unsafe {
         dispatch(user_data, "progress", |ctx| {
             ctx.iterations = usize::try_from(iter_count).unwrap_or(0);
+            if regularization_size > 0.0 {
+                ctx.regularised_iterations += 1;
+            }
             let Some(callback) = ctx.progress.as_mut() else {
                 return Ok(TRUE);
             };

@@ -41,8 +41,8 @@ pub mod process;
 
 pub use ipopt::{
     AlgorithmMode, CallbackError, DerivativeTest, EvalTimes, IPOPT_VERSION, IpoptOption,
-    IpoptSettings, IpoptSolver, IterationInfo, MuStrategy, NlpScalingMethod, SolveReport,
-    SolveStatus, solve,
+    IpoptSettings, IpoptSolver, IterationInfo, MuStrategy, Multipliers, NlpScalingMethod,
+    SolveReport, SolveStatus, solve, solve_from,
 };
 
 pub use crate::nlp::{NlpProblem, NlpScaling};
@@ -120,6 +120,16 @@ pub enum SolverError {
         row: usize,
         col: usize,
         n: usize,
+    },
+    /// A starting multiplier is non-finite (or a bound multiplier negative). `which` is
+    /// `g`, `x_lower` or `x_upper`.
+    #[error(
+        "initial multiplier {which}[{index}] = {value} is invalid (finite, and >= 0 for bounds)"
+    )]
+    InvalidInitialMultiplier {
+        which: &'static str,
+        index: usize,
+        value: f64,
     },
     /// The starting point has a non-finite entry.
     #[error("initial point x[{index}] = {value} is not finite")]

@@ -36,6 +36,7 @@ pub fn run_solve(
         scheme: crate::transcription::Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: default_ipopt(1e-6, 3000),
+        mesh_sequence: crate::solve::default_mesh_sequence(intervals),
     };
     let outcome = crate::solve::solve(sys, &settings, reference, None)?;
     let summary = write_outputs(

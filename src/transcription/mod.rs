@@ -29,6 +29,9 @@
 //!      for all i, then the interpolation defect `x_i(m) − (x_i(k) + x_i(k+1))/2 − h/8 (f_i(k) − f_i(k+1))`
 //!      for all i,
 //!
+//!    then (Hermite–Simpson only) one row per control `c` the DAE declares
+//!    ([`Dae::controls`]): `u_c(m) − (u_c(k) + u_c(k+1))/2` (piecewise-linear controls),
+//!
 //!    where `x_i(N) = x_i(0) + offset_i` when periodic;
 //! 3. integral constraints: `(1/T) ∫ g_r dt` within bounds, one row each.
 //!
@@ -41,13 +44,18 @@
 //! variables and in the derivative functions f_i, which are point functions). The weights of a
 //! point's f_i are the defect multipliers times their quadrature coefficients.
 //!
+//! *Other meshes.* [`resample`] evaluates a solution at other times consistently with its
+//! scheme (the initial guess of a finer mesh).
+//!
 //! The Jacobian is assembled by one routine that emits `(row, col, value)` contributions in a
 //! fixed order; run once in structure mode it builds the (deduplicated) sparsity pattern and a
 //! recipe of destination slots, and in value mode it accumulates into those slots.
 
 mod assemble;
+pub mod resample;
 pub mod test_problems;
 pub use assemble::Transcription;
+pub use resample::{MeshSolution, resample};
 
 /// The collocation scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
