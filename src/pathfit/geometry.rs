@@ -19,7 +19,8 @@
 
 use super::PathFitError;
 use super::spline::SimmSpline;
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use super::wrap::{Quadrant, WrapCylinder, WrapOutcome};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -104,11 +105,25 @@ impl JointAngles {
 struct CoordinateRef {
     joint: Joint,
     sign: f64,
+    /// The coordinate's `range` (OpenSim units).
+    range: [f64; 2],
 }
 
 impl CoordinateRef {
     fn value(&self, q: &JointAngles) -> f64 {
         self.sign * q.get(self.joint)
+    }
+
+    /// The value clamped to the coordinate's range, and `d value / d angle` (0 where clamped).
+    fn clamped_value(&self, q: &JointAngles) -> (f64, f64) {
+        let v = self.value(q);
+        if v < self.range[0] {
+            (self.range[0], 0.0)
+        } else if v > self.range[1] {
+            (self.range[1], 0.0)
+        } else {
+            (v, self.sign)
+        }
     }
 }
 
@@ -125,6 +140,11 @@ enum CoordinateFunction {
         coordinate: CoordinateRef,
         spline: SimmSpline,
     },
+    /// OpenSim's `MultiplierFunction`: `scale · f(coordinate)`.
+    Multiplier {
+        scale: f64,
+        function: Box<CoordinateFunction>,
+    },
 }
 
 impl CoordinateFunction {
@@ -137,6 +157,52 @@ impl CoordinateFunction {
                 intercept,
             } => slope * coordinate.value(q) + intercept,
             CoordinateFunction::Spline { coordinate, spline } => spline.value(coordinate.value(q)),
+            CoordinateFunction::Multiplier { scale, function } => function.value(q) * scale,
+        }
+    }
+
+    /// Value with the coordinate clamped to its range (OpenSim's `MovingPathPoint`), and its
+    /// derivative with respect to pedalopt's angle `joint` (0 where clamped).
+    fn clamped_value_and_derivative(&self, q: &JointAngles, joint: Joint) -> (f64, f64) {
+        let of = |c: &CoordinateRef| {
+            let (v, dv) = c.clamped_value(q);
+            (v, if c.joint == joint { dv } else { 0.0 })
+        };
+        match self {
+            CoordinateFunction::Constant(v) => (*v, 0.0),
+            CoordinateFunction::Linear {
+                coordinate,
+                slope,
+                intercept,
+            } => {
+                let (v, dv) = of(coordinate);
+                (slope * v + intercept, slope * dv)
+            }
+            CoordinateFunction::Spline { coordinate, spline } => {
+                let (v, dv) = of(coordinate);
+                (spline.value(v), spline.derivative(v) * dv)
+            }
+            CoordinateFunction::Multiplier { scale, function } => {
+                let (v, dv) = function.clamped_value_and_derivative(q, joint);
+                (v * scale, dv * scale)
+            }
+        }
+    }
+
+    /// Derivative with respect to pedalopt's angle `joint` (coordinate not clamped).
+    fn derivative(&self, q: &JointAngles, joint: Joint) -> f64 {
+        let d = |c: &CoordinateRef| if c.joint == joint { c.sign } else { 0.0 };
+        match self {
+            CoordinateFunction::Constant(_) => 0.0,
+            CoordinateFunction::Linear {
+                coordinate, slope, ..
+            } => slope * d(coordinate),
+            CoordinateFunction::Spline { coordinate, spline } => {
+                spline.derivative(coordinate.value(q)) * d(coordinate)
+            }
+            CoordinateFunction::Multiplier { scale, function } => {
+                function.derivative(q, joint) * scale
+            }
         }
     }
 
@@ -145,6 +211,7 @@ impl CoordinateFunction {
             CoordinateFunction::Constant(_) => None,
             CoordinateFunction::Linear { coordinate, .. }
             | CoordinateFunction::Spline { coordinate, .. } => Some(coordinate.joint),
+            CoordinateFunction::Multiplier { function, .. } => function.coordinate(),
         }
     }
 }
@@ -195,6 +262,34 @@ impl JointDef {
     }
 }
 
+impl JointDef {
+    /// `X_FM(q)` and its derivative with respect to pedalopt's angle `joint`.
+    fn mobilizer_derivative(&self, q: &JointAngles, joint: Joint) -> PoseDerivative {
+        let mut x = PoseDerivative::from_isometry(&self.mobilizer(q));
+        match &self.kind {
+            JointKind::Weld => {}
+            JointKind::Pin { coordinate } => {
+                if coordinate.joint == joint {
+                    x.dr = Vector3::<f64>::z().cross_matrix() * x.r * coordinate.sign;
+                }
+            }
+            JointKind::Custom {
+                rotation_axis,
+                rotation,
+                translations,
+            } => {
+                let axis = rotation_axis.normalize();
+                x.dr = axis.cross_matrix() * x.r * rotation.derivative(q, joint);
+                x.dt = translations
+                    .iter()
+                    .map(|(axis, f)| axis * f.derivative(q, joint))
+                    .sum();
+            }
+        }
+        x
+    }
+}
+
 /// Kind of a muscle path point.
 #[derive(Debug, Clone, PartialEq)]
 enum PointKind {
@@ -204,7 +299,12 @@ enum PointKind {
         coordinate: CoordinateRef,
         range: [f64; 2],
     },
-    Moving(Box<[CoordinateFunction; 3]>),
+    /// `MovingPathPoint`: x, y, z each a function of a coordinate; `clamped`: the coordinate is
+    /// clamped to its range first (OpenSim since 2013), else the functions see it unclamped.
+    Moving {
+        functions: Box<[CoordinateFunction; 3]>,
+        clamped: bool,
+    },
 }
 
 /// One path point of a muscle.
@@ -238,7 +338,28 @@ impl PathPoint {
         match &self.kind {
             PointKind::Fixed(p) => *p,
             PointKind::Conditional { location, .. } => *location,
-            PointKind::Moving(f) => Vector3::new(f[0].value(q), f[1].value(q), f[2].value(q)),
+            PointKind::Moving {
+                functions: f,
+                clamped: false,
+            } => Vector3::new(f[0].value(q), f[1].value(q), f[2].value(q)),
+            PointKind::Moving {
+                functions: f,
+                clamped: true,
+            } => Vector3::from_fn(|i, _| f[i].clamped_value_and_derivative(q, Joint::Hip).0),
+        }
+    }
+
+    /// `∂(location in its body)/∂θ_joint`.
+    fn location_derivative(&self, q: &JointAngles, joint: Joint) -> Vector3<f64> {
+        match &self.kind {
+            PointKind::Fixed(_) | PointKind::Conditional { .. } => Vector3::zeros(),
+            PointKind::Moving { functions, clamped } => Vector3::from_fn(|i, _| {
+                if *clamped {
+                    functions[i].clamped_value_and_derivative(q, joint).1
+                } else {
+                    functions[i].derivative(q, joint)
+                }
+            }),
         }
     }
 
@@ -247,7 +368,9 @@ impl PathPoint {
         match &self.kind {
             PointKind::Fixed(_) => vec![],
             PointKind::Conditional { coordinate, .. } => vec![coordinate.joint],
-            PointKind::Moving(f) => f.iter().filter_map(|f| f.coordinate()).collect(),
+            PointKind::Moving { functions, .. } => {
+                functions.iter().filter_map(|f| f.coordinate()).collect()
+            }
         }
     }
 }
@@ -272,12 +395,50 @@ pub struct ConditionalSwitch {
 pub struct MusclePath {
     opensim_name: String,
     points: Vec<PathPoint>,
+    wraps: Vec<PathWrap>,
+}
+
+/// A wrap cylinder placed in a body (OpenSim `WrapCylinder` in a body's `WrapObjectSet`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrapObject {
+    name: String,
+    body: usize,
+    /// Pose of the cylinder frame in the body frame (`xyz_rot`, `translation`).
+    pose: Isometry3<f64>,
+    cylinder: WrapCylinder,
+}
+
+impl WrapObject {
+    /// OpenSim name (e.g. `KnExt_at_fem_r`).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Shape and quadrant.
+    pub fn cylinder(&self) -> &WrapCylinder {
+        &self.cylinder
+    }
+}
+
+/// A muscle's use of a wrap object (OpenSim `PathWrap`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathWrap {
+    /// Index into [`Geometry::wrap_objects`].
+    object: usize,
+    /// OpenSim `range`: 1-based first and last path point considered; a value < 1 means the
+    /// first (last) point.
+    range: [i64; 2],
 }
 
 impl MusclePath {
     /// OpenSim muscle name (e.g. `glut_max_r`).
     pub fn opensim_name(&self) -> &str {
         &self.opensim_name
+    }
+
+    /// Whether the path has wrap objects.
+    pub fn has_wraps(&self) -> bool {
+        !self.wraps.is_empty()
     }
 
     /// Path points in path order.
@@ -318,7 +479,126 @@ pub struct Geometry {
     joints: Vec<JointDef>,
     /// For each pedalopt joint, the index of the body just distal to it.
     distal_body: [usize; 3],
+    wrap_objects: Vec<WrapObject>,
     muscles: Vec<MusclePath>,
+    muscle_map: Vec<(String, String)>,
+    label: Option<String>,
+}
+
+/// Maximum number of passes over a muscle's wrap objects (OpenSim: 8, see [`WRAP_TOLERANCE`]).
+pub const WRAP_MAX_PASSES: usize = 200;
+
+/// The passes over a path with several wrap objects stop when the length changes by less than
+/// this [m]. OpenSim stops at 0.5 mm (and after 8 passes); the passes converge to the path that
+/// is tangent to every cylinder, and a tight tolerance keeps the length a smooth function of the
+/// angles (needed for moment arms).
+pub const WRAP_TOLERANCE: f64 = 1e-13;
+
+/// One node of a wrapped path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum NodeKind {
+    /// Path point (index in the muscle's points).
+    Point(usize),
+    /// Tangent point of the muscle's `wrap`-th path wrap; `second`: the later one.
+    Tangent { wrap: usize, second: bool },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Node {
+    x: Point3<f64>,
+    kind: NodeKind,
+    /// Length on the cylinder surface from the previous node (second tangent points only).
+    surface: f64,
+}
+
+impl Node {
+    fn same_wrap(&self, other: &Node) -> bool {
+        matches!((self.kind, other.kind),
+            (NodeKind::Tangent { wrap: a, .. }, NodeKind::Tangent { wrap: b, .. }) if a == b)
+    }
+}
+
+/// A muscle path as evaluated at one configuration, with its wrap tangent points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrappedPath {
+    nodes: Vec<Node>,
+    /// Length [m].
+    pub length: f64,
+    /// Passes over the wrap objects.
+    pub passes: usize,
+    /// Whether the passes converged to [`WRAP_TOLERANCE`] (always for fewer than 2 wraps).
+    pub converged: bool,
+}
+
+impl WrappedPath {
+    /// For each of the muscle's path wraps (in file order), whether it wraps at this
+    /// configuration.
+    pub fn wrapping(&self, wraps: usize) -> Vec<bool> {
+        (0..wraps)
+            .map(|w| {
+                self.nodes
+                    .iter()
+                    .any(|n| matches!(n.kind, NodeKind::Tangent { wrap, .. } if wrap == w))
+            })
+            .collect()
+    }
+
+    /// Tangent points of the `w`-th path wrap in the root frame, if it wraps.
+    pub fn tangent_points(&self, w: usize) -> Option<(Point3<f64>, Point3<f64>)> {
+        let mut it = self
+            .nodes
+            .iter()
+            .filter(|n| matches!(n.kind, NodeKind::Tangent { wrap, .. } if wrap == w));
+        Some((it.next()?.x, it.next()?.x))
+    }
+}
+
+fn nodes_length(nodes: &[Node]) -> f64 {
+    nodes
+        .windows(2)
+        .map(|p| {
+            if p[0].same_wrap(&p[1]) {
+                p[1].surface
+            } else {
+                (p[1].x - p[0].x).norm()
+            }
+        })
+        .sum()
+}
+
+/// Pose `(R, t)` and its derivative with respect to one joint angle.
+#[derive(Debug, Clone, Copy)]
+struct PoseDerivative {
+    r: Matrix3<f64>,
+    t: Vector3<f64>,
+    dr: Matrix3<f64>,
+    dt: Vector3<f64>,
+}
+
+impl PoseDerivative {
+    fn from_isometry(x: &Isometry3<f64>) -> Self {
+        Self {
+            r: x.rotation.to_rotation_matrix().into_inner(),
+            t: x.translation.vector,
+            dr: Matrix3::zeros(),
+            dt: Vector3::zeros(),
+        }
+    }
+
+    /// `self · other`, product rule.
+    fn compose(&self, other: &PoseDerivative) -> PoseDerivative {
+        PoseDerivative {
+            r: self.r * other.r,
+            t: self.r * other.t + self.t,
+            dr: self.dr * other.r + self.r * other.dr,
+            dt: self.dr * other.t + self.r * other.dt + self.dt,
+        }
+    }
+
+    /// Velocity (per unit angle) of the body-fixed point with body coordinates `p`.
+    fn point_velocity(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.dr * p + self.dt
+    }
 }
 
 impl Geometry {
@@ -365,6 +645,251 @@ impl Geometry {
         poses
     }
 
+    /// Poses of every body and their derivatives with respect to pedalopt's angle `joint`.
+    fn body_pose_derivatives(&self, q: &JointAngles, joint: Joint) -> Vec<PoseDerivative> {
+        let identity = PoseDerivative::from_isometry(&Isometry3::identity());
+        let mut poses = vec![identity; self.bodies.len()];
+        for j in &self.joints {
+            poses[j.child] = poses[j.parent]
+                .compose(&PoseDerivative::from_isometry(&j.parent_offset))
+                .compose(&j.mobilizer_derivative(q, joint))
+                .compose(&PoseDerivative::from_isometry(&j.child_offset_inverse));
+        }
+        poses
+    }
+
+    /// The wrap objects, in file order.
+    pub fn wrap_objects(&self) -> &[WrapObject] {
+        &self.wrap_objects
+    }
+
+    /// The wrap objects a muscle's path wraps over, in its order.
+    pub fn path_wrap_objects(&self, muscle: &MusclePath) -> Vec<&WrapObject> {
+        muscle
+            .wraps
+            .iter()
+            .map(|w| &self.wrap_objects[w.object])
+            .collect()
+    }
+
+    /// The path for pedalopt muscle `name` (`GMAX`, ...) by the file's `[muscle_map]`, if it has
+    /// one; else the path with OpenSim name `opensim_name`.
+    pub fn muscle_for(&self, name: &str, opensim_name: &str) -> Option<&MusclePath> {
+        if self.muscle_map.is_empty() {
+            return self.muscle(opensim_name);
+        }
+        let (_, path) = self.muscle_map.iter().find(|(n, _)| n == name)?;
+        self.muscle(path)
+    }
+
+    /// The file's `[muscle_map]` (pedalopt name, OpenSim path name), in file order.
+    pub fn muscle_map(&self) -> &[(String, String)] {
+        &self.muscle_map
+    }
+
+    /// The file's `provenance.label` (a short name of the source, used in `[muscle.path]`
+    /// `source` strings).
+    pub fn label(&self) -> Option<&str> {
+        self.label.as_deref()
+    }
+
+    /// The path at `q` with a given active set, with OpenSim's `GeometryPath::applyWrapObjects`
+    /// logic: for each path wrap in order, its old tangent points are removed; of the segments
+    /// of the current path (which holds the other wraps' tangent points) between the first and
+    /// last active points of its `range`, the first that meets the cylinder is wrapped
+    /// (mandatory), else the one whose wrap lengthens the path least (a quadrant-forced wrap),
+    /// skipping segments whose two ends are tangent points of one wrap; the two tangent points
+    /// are inserted. With several wraps this is repeated until the length changes by less than
+    /// [`WRAP_TOLERANCE`] (at most [`WRAP_MAX_PASSES`] passes); after the first pass, if the
+    /// first wrap did not wrap and the second had a point inside its radius, the first two swap
+    /// order (as OpenSim does).
+    pub fn wrapped_path(
+        &self,
+        muscle: &MusclePath,
+        q: &JointAngles,
+        active: &[bool],
+    ) -> WrappedPath {
+        let poses = self.body_poses(q);
+        let mut nodes: Vec<Node> = muscle
+            .points
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| active[i])
+            .map(|(i, p)| Node {
+                x: poses[p.body] * Point3::from(p.location(q)),
+                kind: NodeKind::Point(i),
+                surface: 0.0,
+            })
+            .collect();
+        let n = muscle.wraps.len();
+        if n == 0 {
+            let length = nodes_length(&nodes);
+            return WrappedPath {
+                nodes,
+                length,
+                passes: 0,
+                converged: true,
+            };
+        }
+        let frames: Vec<Isometry3<f64>> = muscle
+            .wraps
+            .iter()
+            .map(|w| {
+                let o = &self.wrap_objects[w.object];
+                poses[o.body] * o.pose
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut results = vec![WrapOutcome::NoWrap; n];
+        let max_passes = if n < 2 { 1 } else { WRAP_MAX_PASSES };
+        let mut last = f64::INFINITY;
+        let mut length = f64::NAN;
+        let mut converged = n < 2;
+        let mut passes = 0;
+        let np = muscle.points.len();
+        for pass in 0..max_passes {
+            passes = pass + 1;
+            for i in 0..n {
+                let w = order[i];
+                nodes.retain(|nd| !matches!(nd.kind, NodeKind::Tangent { wrap, .. } if wrap == w));
+                let range = muscle.wraps[w].range;
+                let first = if range[0] < 1 {
+                    0
+                } else {
+                    range[0] as usize - 1
+                };
+                let last_point = if range[1] < 1 {
+                    np - 1
+                } else {
+                    range[1] as usize - 1
+                };
+                let Some(smp) = (first..=last_point).find(|&j| active[j]) else {
+                    continue;
+                };
+                let emp = (first..=last_point)
+                    .rev()
+                    .find(|&j| active[j])
+                    .expect("smp exists");
+                let find = |j: usize| nodes.iter().position(|nd| nd.kind == NodeKind::Point(j));
+                let (Some(start), Some(end)) = (find(smp), find(emp)) else {
+                    continue;
+                };
+                let frame = frames[w];
+                let inverse = frame.inverse();
+                let mut best = None;
+                let mut min_change = f64::INFINITY;
+                for p in start..end {
+                    if nodes[p].same_wrap(&nodes[p + 1]) {
+                        continue;
+                    }
+                    let (x1, x2) = (inverse * nodes[p].x, inverse * nodes[p + 1].x);
+                    let outcome = self.wrap_objects[muscle.wraps[w].object]
+                        .cylinder
+                        .wrap(&x1, &x2);
+                    results[i] = outcome;
+                    if let WrapOutcome::Wrapped { mandatory, path } = outcome {
+                        if mandatory {
+                            best = Some((p, path));
+                            break;
+                        }
+                        let change = path.length - (x2 - x1).norm();
+                        if change < min_change {
+                            min_change = change;
+                            best = Some((p, path));
+                        }
+                    }
+                }
+                if let Some((p, path)) = best {
+                    nodes.insert(
+                        p + 1,
+                        Node {
+                            x: frame * path.t1,
+                            kind: NodeKind::Tangent {
+                                wrap: w,
+                                second: false,
+                            },
+                            surface: 0.0,
+                        },
+                    );
+                    nodes.insert(
+                        p + 2,
+                        Node {
+                            x: frame * path.t2,
+                            kind: NodeKind::Tangent {
+                                wrap: w,
+                                second: true,
+                            },
+                            surface: path.surface_length,
+                        },
+                    );
+                }
+            }
+            length = nodes_length(&nodes);
+            if (length - last).abs() < WRAP_TOLERANCE {
+                converged = true;
+                break;
+            }
+            last = length;
+            if pass == 0
+                && n > 1
+                && results[0] == WrapOutcome::NoWrap
+                && results[1] == WrapOutcome::InsideRadius
+            {
+                order.swap(0, 1);
+                nodes.retain(|nd| !matches!(nd.kind, NodeKind::Tangent { wrap: 0, .. }));
+            }
+        }
+        WrappedPath {
+            nodes,
+            length,
+            passes,
+            converged,
+        }
+    }
+
+    /// Moment arm `−∂L/∂θ_joint` [m] from hand-derived derivatives (no differencing): the path is
+    /// locally shortest with respect to its tangent points, so (envelope theorem)
+    /// `∂L/∂θ = Σ_straight pieces AB  û_AB · (v_B − v_A)`, where `v` is the velocity per unit angle
+    /// of a node: of the path point (body motion plus a moving point's own motion) or, for a
+    /// tangent point, of the material point of the cylinder's body it lies on; the pieces on a
+    /// cylinder's surface move rigidly with it and contribute nothing. Body velocities come
+    /// from the joint chain's analytic derivatives (pin rotations, the CustomJoint's rotation
+    /// and translation functions, spline derivatives).
+    pub fn moment_arm_analytic(
+        &self,
+        muscle: &MusclePath,
+        q: &JointAngles,
+        joint: Joint,
+        active: &[bool],
+    ) -> f64 {
+        let path = self.wrapped_path(muscle, q, active);
+        let d = self.body_pose_derivatives(q, joint);
+        let velocity = |node: &Node| -> Vector3<f64> {
+            match node.kind {
+                NodeKind::Point(i) => {
+                    let p = &muscle.points[i];
+                    let b = &d[p.body];
+                    b.point_velocity(&p.location(q)) + b.r * p.location_derivative(q, joint)
+                }
+                NodeKind::Tangent { wrap, .. } => {
+                    let body = self.wrap_objects[muscle.wraps[wrap].object].body;
+                    let b = &d[body];
+                    let local = b.r.transpose() * (node.x.coords - b.t);
+                    b.point_velocity(&local)
+                }
+            }
+        };
+        let mut dl = 0.0;
+        for pair in path.nodes.windows(2) {
+            if pair[0].same_wrap(&pair[1]) {
+                continue;
+            }
+            let u = (pair[1].x - pair[0].x).normalize();
+            dl += u.dot(&(velocity(&pair[1]) - velocity(&pair[0])));
+        }
+        -dl
+    }
+
     /// Positions in the pelvis frame of the path's points (`None` for inactive points).
     pub fn point_positions(
         &self,
@@ -394,6 +919,9 @@ impl Geometry {
         q: &JointAngles,
         active: &[bool],
     ) -> f64 {
+        if muscle.has_wraps() {
+            return self.wrapped_path(muscle, q, active).length;
+        }
         let poses = self.body_poses(q);
         let mut length = 0.0;
         let mut previous: Option<Point3<f64>> = None;
@@ -415,10 +943,11 @@ impl Geometry {
         self.length_with_active_set(muscle, q, &self.active_set(muscle, q))
     }
 
-    /// Exact moment arm `−∂L/∂θ_joint` [m] at `q`: central difference (step
-    /// [`MOMENT_ARM_STEP`]) of the length with the active set frozen at `q`, so that the stencil
-    /// never straddles a conditional-point switch (it is the moment arm of the path as it is
-    /// at `q`).
+    /// Exact moment arm `−∂L/∂θ_joint` [m] at `q`. Paths without wrap objects: central
+    /// difference (step [`MOMENT_ARM_STEP`]) of the length with the active set frozen at `q`, so
+    /// that the stencil never straddles a conditional-point switch (it is the moment arm of the
+    /// path as it is at `q`). Paths with wrap objects: [`Geometry::moment_arm_analytic`] (no
+    /// stencil, so none straddles a wrap switching on or off).
     pub fn moment_arm(&self, muscle: &MusclePath, q: &JointAngles, joint: Joint) -> f64 {
         self.moment_arm_with_active_set(muscle, q, joint, &self.active_set(muscle, q))
     }
@@ -431,6 +960,9 @@ impl Geometry {
         joint: Joint,
         active: &[bool],
     ) -> f64 {
+        if muscle.has_wraps() {
+            return self.moment_arm_analytic(muscle, q, joint, active);
+        }
         let h = MOMENT_ARM_STEP;
         let mut plus = *q;
         plus.set(joint, q.get(joint) + h);
@@ -442,15 +974,26 @@ impl Geometry {
     }
 
     /// The joints the muscle crosses, proximal first: a joint is crossed when the path has
-    /// points on bodies on both sides of it. Joints whose angle moves a point within its body
+    /// points (or wrap objects) on bodies on both sides of it. Joints whose angle moves a point within its body
     /// or switches a conditional point are added too (none that is not also crossed exists in
     /// gait10dof18musc; the rule only keeps the length a function of the listed joints).
     pub fn crossed_joints(&self, muscle: &MusclePath) -> Vec<Joint> {
         let mut crossed = BTreeSet::new();
         for joint in Joint::ALL {
             let distal = self.descendants(self.distal_body[joint as usize]);
-            let on_distal = muscle.points.iter().any(|p| distal.contains(&p.body));
-            let on_proximal = muscle.points.iter().any(|p| !distal.contains(&p.body));
+            let bodies: Vec<usize> = muscle
+                .points
+                .iter()
+                .map(|p| p.body)
+                .chain(
+                    muscle
+                        .wraps
+                        .iter()
+                        .map(|w| self.wrap_objects[w.object].body),
+                )
+                .collect();
+            let on_distal = bodies.iter().any(|b| distal.contains(b));
+            let on_proximal = bodies.iter().any(|b| !distal.contains(b));
             if on_distal && on_proximal {
                 crossed.insert(joint);
             }
@@ -481,11 +1024,40 @@ impl Geometry {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFile {
-    #[allow(dead_code)]
     provenance: toml::Table,
+    /// `"clamped"` (default, OpenSim) or `"unclamped"`: whether a MovingPathPoint's functions
+    /// see its coordinate clamped to the coordinate's range.
+    moving_point_coordinates: Option<String>,
+    /// pedalopt muscle name -> path (`opensim_name`) in this file.
+    #[serde(default)]
+    muscle_map: std::collections::BTreeMap<String, String>,
     coordinate: Vec<RawCoordinate>,
     joint: Vec<RawJoint>,
+    #[serde(default)]
+    wrap: Vec<RawWrap>,
     muscle: Vec<RawMuscle>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWrap {
+    name: String,
+    #[serde(rename = "type")]
+    kind: String,
+    body: String,
+    xyz_rot: [f64; 3],
+    translation: [f64; 3],
+    radius: f64,
+    length: f64,
+    quadrant: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPathWrap {
+    object: String,
+    method: String,
+    range: [i64; 2],
 }
 
 #[derive(Debug, Deserialize)]
@@ -495,7 +1067,6 @@ struct RawCoordinate {
     joint: String,
     ours: String,
     sign: f64,
-    #[allow(dead_code)]
     range: [f64; 2],
 }
 
@@ -530,6 +1101,9 @@ struct RawFunction {
     value: Option<f64>,
     x: Option<Vec<f64>>,
     y: Option<Vec<f64>>,
+    /// MultiplierFunction only: the factor and the kind of the function it multiplies.
+    scale: Option<f64>,
+    inner: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -537,6 +1111,8 @@ struct RawFunction {
 struct RawMuscle {
     opensim_name: String,
     point: Vec<RawPoint>,
+    #[serde(default)]
+    wrap: Vec<RawPathWrap>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -590,6 +1166,47 @@ impl Builder<'_> {
     }
 
     fn function(&self, field: &str, raw: &RawFunction) -> Result<CoordinateFunction, PathFitError> {
+        if raw.function == "MultiplierFunction" {
+            let scale = raw
+                .scale
+                .ok_or_else(|| self.field_error(field, "MultiplierFunction needs `scale`"))?;
+            if !scale.is_finite() {
+                return Err(self.field_error(&format!("{field}.scale"), "not finite"));
+            }
+            let inner = raw.inner.clone().ok_or_else(|| {
+                self.field_error(
+                    field,
+                    "MultiplierFunction needs `inner` (Constant, LinearFunction, SimmSpline)",
+                )
+            })?;
+            if inner == "MultiplierFunction" {
+                return Err(self.field_error(
+                    &format!("{field}.inner"),
+                    "a MultiplierFunction of a MultiplierFunction is not supported",
+                ));
+            }
+            let inner_raw = RawFunction {
+                axis: raw.axis,
+                coordinate: raw.coordinate.clone(),
+                function: inner,
+                coefficients: raw.coefficients.clone(),
+                value: raw.value,
+                x: raw.x.clone(),
+                y: raw.y.clone(),
+                scale: None,
+                inner: None,
+            };
+            let function = self.function(&format!("{field}.inner"), &inner_raw)?;
+            return Ok(CoordinateFunction::Multiplier {
+                scale,
+                function: Box::new(function),
+            });
+        }
+        if raw.scale.is_some() || raw.inner.is_some() {
+            return Err(
+                self.field_error(field, "`scale`/`inner` belong to a MultiplierFunction only")
+            );
+        }
         let needs_coordinate = || -> Result<CoordinateRef, PathFitError> {
             let name = raw
                 .coordinate
@@ -638,7 +1255,9 @@ impl Builder<'_> {
             }
             other => Err(self.field_error(
                 &format!("{field}.function"),
-                format!("unsupported function `{other}` (Constant, LinearFunction, SimmSpline)"),
+                format!(
+                    "unsupported function `{other}` (Constant, LinearFunction, SimmSpline, MultiplierFunction)"
+                ),
             )),
         }
     }
@@ -687,11 +1306,18 @@ fn build(raw: RawFile, path: &Path) -> Result<Geometry, PathFitError> {
         if coordinate_joints.iter().any(|(_, j)| *j == joint) {
             return Err(b.field_error(&field, format!("second coordinate for `{}`", c.ours)));
         }
+        if c.range[0]
+            .partial_cmp(&c.range[1])
+            .is_none_or(|o| o.is_gt())
+        {
+            return Err(b.field_error(&format!("{field}.range"), "range[0] > range[1]"));
+        }
         b.coordinates.push((
             c.name.clone(),
             CoordinateRef {
                 joint,
                 sign: c.sign,
+                range: c.range,
             },
         ));
         coordinate_joints.push((c.joint.clone(), joint));
@@ -827,6 +1453,66 @@ fn build(raw: RawFile, path: &Path) -> Result<Geometry, PathFitError> {
         }
     }
 
+    let clamped = match raw.moving_point_coordinates.as_deref() {
+        None | Some("clamped") => true,
+        Some("unclamped") => false,
+        Some(other) => {
+            return Err(b.field_error(
+                "moving_point_coordinates",
+                format!("`{other}` is not `clamped` or `unclamped`"),
+            ));
+        }
+    };
+
+    let mut wrap_objects: Vec<WrapObject> = Vec::new();
+    for (wi, w) in raw.wrap.iter().enumerate() {
+        let field = format!("wrap[{wi}] ({})", w.name);
+        if wrap_objects.iter().any(|o| o.name == w.name) {
+            return Err(b.field_error(&format!("{field}.name"), "duplicate wrap object"));
+        }
+        if w.kind != "WrapCylinder" {
+            return Err(b.field_error(
+                &format!("{field}.type"),
+                format!("unsupported wrap object type `{}` (WrapCylinder)", w.kind),
+            ));
+        }
+        let body = b.body(&format!("{field}.body"), &w.body)?;
+        if !(w.radius.is_finite() && w.radius > 0.0) {
+            return Err(b.field_error(
+                &format!("{field}.radius"),
+                format!("must be > 0, is {}", w.radius),
+            ));
+        }
+        if !(w.length.is_finite() && w.length > 0.0) {
+            return Err(b.field_error(
+                &format!("{field}.length"),
+                format!("must be > 0, is {}", w.length),
+            ));
+        }
+        let quadrant = Quadrant::parse(&w.quadrant).ok_or_else(|| {
+            b.field_error(
+                &format!("{field}.quadrant"),
+                format!(
+                    "unknown quadrant `{}` (all, +x, -x, +y, -y; OpenSim also spells x, X, +X, ...)",
+                    w.quadrant
+                ),
+            )
+        })?;
+        if w.xyz_rot
+            .iter()
+            .chain(&w.translation)
+            .any(|v| !v.is_finite())
+        {
+            return Err(b.field_error(&field, "xyz_rot/translation not finite"));
+        }
+        wrap_objects.push(WrapObject {
+            name: w.name.clone(),
+            body,
+            pose: offset_frame(w.translation, w.xyz_rot),
+            cylinder: WrapCylinder::new(w.radius, w.length, quadrant).expect("checked above"),
+        });
+    }
+
     let mut muscles = Vec::new();
     for (mi, m) in raw.muscle.iter().enumerate() {
         let mfield = format!("muscle[{mi}] ({})", m.opensim_name);
@@ -880,7 +1566,10 @@ fn build(raw: RawFile, path: &Path) -> Result<Geometry, PathFitError> {
                             .ok_or_else(|| b.field_error(&field, format!("missing `{axis}`")))?;
                         b.function(&sub, raw)
                     };
-                    PointKind::Moving(Box::new([f("x", &p.x)?, f("y", &p.y)?, f("z", &p.z)?]))
+                    PointKind::Moving {
+                        functions: Box::new([f("x", &p.x)?, f("y", &p.y)?, f("z", &p.z)?]),
+                        clamped,
+                    }
                 }
                 other => {
                     return Err(b.field_error(
@@ -906,18 +1595,78 @@ fn build(raw: RawFile, path: &Path) -> Result<Geometry, PathFitError> {
                 kind,
             });
         }
+        let np = points.len() as i64;
+        let mut wraps = Vec::new();
+        for (wi, w) in m.wrap.iter().enumerate() {
+            let field = format!("{mfield}.wrap[{wi}]");
+            let object = wrap_objects
+                .iter()
+                .position(|o| o.name == w.object)
+                .ok_or_else(|| {
+                    b.field_error(
+                        &format!("{field}.object"),
+                        format!("no [[wrap]] named `{}`", w.object),
+                    )
+                })?;
+            if !matches!(w.method.as_str(), "hybrid" | "midpoint" | "axial") {
+                return Err(b.field_error(
+                    &format!("{field}.method"),
+                    format!("unknown method `{}` (hybrid, midpoint, axial)", w.method),
+                ));
+            }
+            for v in w.range {
+                if v > np {
+                    return Err(b.field_error(
+                        &format!("{field}.range"),
+                        format!("point {v} (1-based) but the path has {np} points"),
+                    ));
+                }
+            }
+            if w.range[0] >= 1 && w.range[1] >= 1 && w.range[0] > w.range[1] {
+                return Err(b.field_error(&format!("{field}.range"), "range[0] > range[1]"));
+            }
+            if wraps.iter().any(|x: &PathWrap| x.object == object) {
+                return Err(b.field_error(
+                    &format!("{field}.object"),
+                    format!("`{}` listed twice", w.object),
+                ));
+            }
+            wraps.push(PathWrap {
+                object,
+                range: w.range,
+            });
+        }
         muscles.push(MusclePath {
             opensim_name: m.opensim_name.clone(),
             points,
+            wraps,
         });
     }
+    let mut muscle_map = Vec::new();
+    for (name, path_name) in &raw.muscle_map {
+        if !muscles.iter().any(|m| &m.opensim_name == path_name) {
+            return Err(b.field_error(
+                &format!("muscle_map.{name}"),
+                format!("no [[muscle]] has opensim_name `{path_name}`"),
+            ));
+        }
+        muscle_map.push((name.clone(), path_name.clone()));
+    }
+    let label = match raw.provenance.get("label") {
+        None => None,
+        Some(toml::Value::String(s)) => Some(s.clone()),
+        Some(_) => return Err(b.field_error("provenance.label", "must be a string")),
+    };
 
     Ok(Geometry {
         source: path.to_path_buf(),
         bodies: b.bodies,
         joints,
         distal_body: distal,
+        wrap_objects,
         muscles,
+        muscle_map,
+        label,
     })
 }
 

@@ -18,14 +18,16 @@ pub mod geometry;
 pub mod model_file;
 pub mod report;
 pub mod spline;
+pub mod wrap;
 
 pub use fit::{
     FitOptions, JointRanges, MomentArmFit, MuscleFit, PathPolynomial, SwitchInRange, fit_muscle,
 };
-pub use geometry::{Geometry, Joint, JointAngles, MusclePath};
+pub use geometry::{Geometry, Joint, JointAngles, MusclePath, WrapObject, WrappedPath};
 pub use model_file::{read_model_inputs, write_paths_into_model};
 pub use report::FitReport;
 pub use spline::{SimmSpline, SplineError};
+pub use wrap::{CylinderPath, Quadrant, WrapCylinder, WrapOutcome};
 
 use std::path::{Path, PathBuf};
 
@@ -137,7 +139,7 @@ pub fn run_fit_paths(
     let mut fits = Vec::with_capacity(muscles.len());
     for m in &muscles {
         let path = geometry
-            .muscle(&m.opensim_name)
+            .muscle_for(&m.name, &m.opensim_name)
             .ok_or_else(|| PathFitError::MissingMuscle {
                 model: model_path.to_path_buf(),
                 geometry: geometry_path.to_path_buf(),
