@@ -884,8 +884,14 @@ impl Geometry {
             if pair[0].same_wrap(&pair[1]) {
                 continue;
             }
-            let u = (pair[1].x - pair[0].x).normalize();
-            dl += u.dot(&(velocity(&pair[1]) - velocity(&pair[0])));
+            let chord = pair[1].x - pair[0].x;
+            let norm = chord.norm();
+            // Coincident consecutive points (recfem_r-P3/P4 of the Park model are one moving
+            // point listed twice) move together: their piece stays of zero length.
+            if norm == 0.0 {
+                continue;
+            }
+            dl += (chord / norm).dot(&(velocity(&pair[1]) - velocity(&pair[0])));
         }
         -dl
     }

@@ -154,6 +154,8 @@ pub fn run_fit_paths(
         options,
         fits,
         written: false,
+        geometry_label: geometry.label().map(str::to_string),
+        wrapped: geometry.muscles().iter().any(|m| m.has_wraps()),
     };
     if write {
         write_paths_into_model(model_path, &report)?;

@@ -18,6 +18,10 @@ pub struct FitReport {
     pub fits: Vec<MuscleFit>,
     /// Whether the `path` tables were written into the model file.
     pub written: bool,
+    /// Short name of the geometry's source (`provenance.label`); `None`: gait10dof18musc (S2).
+    pub geometry_label: Option<String>,
+    /// Whether the geometry has paths with wrap objects (their exact moment arms are analytic).
+    pub wrapped: bool,
 }
 
 impl FitReport {
@@ -34,8 +38,11 @@ impl FitReport {
     pub fn path_source(&self) -> String {
         let geometry = crate::paths::display_relative_to_crate(&self.geometry_path);
         format!(
-            "fitted by `pedalopt fit-paths` to S2 gait10dof18musc via points ({}); ranges {}; \
+            "fitted by `pedalopt fit-paths` to {} via points ({}); ranges {}; \
              separable 4th-order polynomial (SPEC §3)",
+            self.geometry_label
+                .as_deref()
+                .unwrap_or("S2 gait10dof18musc"),
             geometry.display(),
             self.options.ranges.describe()
         )
@@ -70,13 +77,18 @@ impl fmt::Display for FitReport {
         writeln!(
             f,
             "grid: {}, step {} deg; weights: length {} /m, moment arm {} /(m/rad); \
-             exact moment arms by central differences, conditional active set frozen; \
+             exact moment arms by central differences, conditional active set frozen{}; \
              cond = 2-norm condition number of the column-equilibrated (raw) LSQ matrix, \
              solved by SVD",
             o.ranges.describe(),
             o.grid_step_deg,
             o.length_weight,
-            o.moment_arm_weight
+            o.moment_arm_weight,
+            if self.wrapped {
+                " (paths with wrap objects: analytic, envelope theorem)"
+            } else {
+                ""
+            }
         )?;
         writeln!(f)?;
         writeln!(
