@@ -1,7 +1,8 @@
 //! `cargo run --release --example fit_paths -- <model> [--geometry <file>] [--dry-run]
 //! [--report <file.md>]`
 //!
-//! Fits the MTU-length polynomials of a model file to the gait10dof18musc via-point geometry
+//! Fits the MTU-length polynomials of a model file to a via-point geometry (default
+//! gait10dof18musc; e.g. `--geometry data/geometry/park2022_paths.toml`)
 //! and (unless `--dry-run`) writes them into the model's `[muscle.path]` tables; prints the
 //! report, and with `--report` also writes it as Markdown together with the command line.
 //! Stands in for `pedalopt fit-paths` until the CLI wires it.

@@ -1,5 +1,5 @@
-//! Loader for the via-point geometry file (`data/geometry/gait10dof18musc_paths.toml`) and the
-//! exact muscle–tendon length of the Delp-model paths.
+//! Loader for the via-point geometry files (`data/geometry/gait10dof18musc_paths.toml`,
+//! `data/geometry/park2022_paths.toml`) and the exact muscle–tendon length of their paths.
 //!
 //! Kinematics follow OpenSim 4.0 (see the file's header): every body's pose in the root frame
 //! (the pelvis) is built down the joint chain,
@@ -12,7 +12,26 @@
 //!
 //! The MTU length is the sum of the straight segments between consecutive *active* path points
 //! (a `ConditionalPathPoint` is active while its coordinate lies in its range, widened by
-//! OpenSim's 1e-5 tolerance). The model has no wrap objects.
+//! OpenSim's 1e-5 tolerance), with wrap objects where the file defines them.
+//!
+//! - **Functions** of a coordinate: `Constant`, `LinearFunction`, `SimmSpline` (see
+//!   [`super::spline`]) and `MultiplierFunction` (`scale · f`, OpenSim's
+//!   `MultiplierFunction::calcValue`).
+//! - **MovingPathPoint**: location `(x(q), y(q), z(q))` in its body, each a function of a
+//!   coordinate; a function without a coordinate (a `Constant`) is evaluated as it is. By default
+//!   the coordinate is first clamped to its `[[coordinate]]` range, as OpenSim does since 2013
+//!   (`MovingPathPoint::getLocation`); a file may set `moving_point_coordinates = "unclamped"`
+//!   (gait10dof18musc does, to keep the committed polynomials; data/geometry/README.md). OpenSim
+//!   4 also requires x, y, z to share one coordinate; this loader does not.
+//! - **Wrap objects** (`[[wrap]]`, `WrapCylinder` only; [`super::wrap`] for the cylinder itself)
+//!   and each muscle's path wraps (`[[muscle.wrap]]`: object, `method`, OpenSim `range`):
+//!   [`Geometry::wrapped_path`] follows `GeometryPath::applyWrapObjects`. Differences: passes
+//!   over several wraps run until the length changes by less than [`WRAP_TOLERANCE`] (OpenSim:
+//!   0.5 mm or 8 passes); a wrap whose range holds no active point is skipped (OpenSim then
+//!   stops wrapping the whole path); tangent points are exact ([`super::wrap`]).
+//! - **Moment arms**: paths without wraps, central differences with the active set frozen (the
+//!   values behind the committed standard model); paths with wraps, analytic
+//!   ([`Geometry::moment_arm_analytic`]), tested against central differences.
 //!
 //! All angles passed in are pedalopt's (docs/CONVENTIONS.md): hip flexion, knee flexion, ankle
 //! dorsiflexion, radians. Each OpenSim coordinate is `sign · ours` (`[[coordinate]]` table).

@@ -1,9 +1,10 @@
 //! Muscle path fitting (`pedalopt fit-paths`, SPEC §3 "Muscle–tendon length and moment arms").
 //!
-//! 1. [`geometry`]: load the gait10dof18musc via-point geometry
-//!    (`data/geometry/gait10dof18musc_paths.toml`) and compute the exact MTU length of each
-//!    path (straight segments between active points, conditional and moving points, knee
-//!    translation splines; [`spline`] is OpenSim's `SimmSpline`).
+//! 1. [`geometry`]: load a via-point geometry (`data/geometry/gait10dof18musc_paths.toml`,
+//!    `data/geometry/park2022_paths.toml`) and compute the exact MTU length of each path
+//!    (straight segments between active points, conditional and moving points, knee
+//!    translation splines, wrap cylinders; [`spline`] is OpenSim's `SimmSpline`, [`wrap`] its
+//!    `WrapCylinder` in closed form).
 //! 2. [`fit`]: least-squares fit of the separable 4th-order polynomial
 //!    `L = A0 + Σ B_k θ_P^k + Σ C_k θ_D^k` to lengths and moment arms over the model file's
 //!    `[path_fit]` ranges.
@@ -124,8 +125,9 @@ pub enum PathFitError {
     },
 }
 
-/// Fit the MTU-length polynomial of every `[[muscle]]` of `model_path` (matched by
-/// `opensim_name`) to the via-point geometry in `geometry_path`, over the model's `[path_fit]`
+/// Fit the MTU-length polynomial of every `[[muscle]]` of `model_path` (matched by the
+/// geometry's `[muscle_map]` of pedalopt names if it has one, else by `opensim_name`) to the
+/// via-point geometry in `geometry_path`, over the model's `[path_fit]`
 /// ranges with default [`FitOptions`]. With `write`, the `[muscle.path]` tables of the model
 /// file are replaced (see [`write_paths_into_model`]).
 pub fn run_fit_paths(
