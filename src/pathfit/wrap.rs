@@ -34,7 +34,9 @@
 //! - `quadrant = "all"` (unconstrained): the path wraps iff the straight segment `P1P2` meets the
 //!   cylinder: the point of the infinite line `P1P2` closest to the axis lies strictly between
 //!   `P1` and `P2` and closer than `r` to the axis (OpenSim's `mandatoryWrap`). The direction is
-//!   the one giving the shorter path.
+//!   the one giving the shorter path (OpenSim takes the tangent-point pair with the most nearly
+//!   parallel radial directions, the smaller arc; the tangent lengths are the same either way
+//!   round, so it is the same choice).
 //! - `quadrant = "+x" | "-x" | "+y" | "-y"` (constrained): the path may only wrap over the half
 //!   `sign · x ≥ 0` (or `y`); a coordinate counts as positive when `≥ 0` (OpenSim's `DSIGN`).
 //!   - if at least one end point is on the active side: wrap iff the segment meets the cylinder
@@ -44,9 +46,13 @@
 //!   - if neither end point is on the active side, the path always wraps (`wrapped`): it is
 //!     forced round the active side even when the straight line misses the cylinder.
 //!
-//!   The direction is the one whose arc's mid point lies on the active side; if both or neither
-//!   do, the shorter. (OpenSim chooses between its tangent-point candidates by which of them lie
-//!   on the active side; the two rules agree whenever one candidate arc lies on the active side.)
+//!   The direction is OpenSim's: of the four candidate tangent points in the cross-section
+//!   (`r1a`, `r1b` at `atan2(y1, x1) ± acos(r/d1)`, `r2a`, `r2b` likewise), if both `r1` are
+//!   active, clockwise when `r2a` is active, else anticlockwise; if one `r1` is active, its
+//!   wrap (`r1a`: anticlockwise, `r1b`: clockwise); if neither, decided by `r2a` (clockwise) or
+//!   `r2b` (anticlockwise); if none is active, the pair whose radial directions are further
+//!   apart. The path is then the exact geodesic that way round (which may sweep more than π: a
+//!   "long wrap").
 //! - **Length**: OpenSim ignores the cylinder's length except for one test, which is kept: if
 //!   both tangent points lie beyond the ends (`|z(T_i)| > length/2`), there is no wrap. The
 //!   intersection test uses the infinite axis, as OpenSim's does.
@@ -112,6 +118,45 @@ impl Quadrant {
 /// OpenSim's `DSIGN`: `+1` for `v ≥ 0`, `−1` otherwise (also for NaN).
 fn side(v: f64) -> f64 {
     if v >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// OpenSim's choice of wrap direction under a quadrant constraint (`WrapCylinder::wrapLine`),
+/// from which of the four candidate tangent points of the cross-section lie on the active side
+/// (coordinate `k` has sign `sign`): `r1a`, `r1b` at `atan2(P1) ± acos(r/d1)`, `r2a`, `r2b` at
+/// `atan2(P2) ± acos(r/d2)`; the pair `(r1a, r2b)` is the anticlockwise wrap (`+1`),
+/// `(r1b, r2a)` the clockwise one (`−1`).
+fn opensim_direction(a: &Vector2<f64>, b: &Vector2<f64>, r: f64, k: usize, sign: f64) -> f64 {
+    let (t1, t2) = (a.y.atan2(a.x), b.y.atan2(b.x));
+    let (b1, b2) = ((r / a.norm()).acos(), (r / b.norm()).acos());
+    let active = |psi: f64| side([psi.cos(), psi.sin()][k]) == sign;
+    let (r1a, r1b, r2a, r2b) = (t1 + b1, t1 - b1, t2 + b2, t2 - b2);
+    match (active(r1a), active(r1b)) {
+        (true, true) => {
+            if active(r2a) {
+                -1.0
+            } else {
+                1.0
+            }
+        }
+        (true, false) => 1.0,
+        (false, true) => -1.0,
+        (false, false) => {
+            if active(r2a) {
+                -1.0
+            } else if active(r2b) {
+                1.0
+            } else {
+                // No candidate on the active side: OpenSim takes the pair whose radial
+                // directions are further apart (`alpha > beta`).
+                let angle = |x: f64, y: f64| (x - y).sin().atan2((x - y).cos()).abs();
+                if angle(r1a, r2b) > angle(r1b, r2a) {
+                    1.0
+                } else {
+                    -1.0
+                }
+            }
+        }
+    }
 }
 
 /// A wrap cylinder's shape and constraint (its placement is the caller's business).
@@ -267,19 +312,8 @@ impl WrapCylinder {
                 } else {
                     false
                 };
-                let on_active_side = |c: &Option<CylinderPath>| {
-                    c.is_some_and(|c| {
-                        let mid = c.t1.y.atan2(c.t1.x) + c.direction * 0.5 * c.arc_angle;
-                        side([mid.cos(), mid.sin()][k]) == sign
-                    })
-                };
-                let [x, y] = candidates();
-                let path = match (on_active_side(&x), on_active_side(&y)) {
-                    (true, false) => x,
-                    (false, true) => y,
-                    _ => shorter([x, y]),
-                };
-                (mandatory, path)
+                let direction = opensim_direction(&a, &b, self.radius, k, sign);
+                (mandatory, self.geodesic(p1, p2, direction))
             }
         };
         let Some(path) = path else {
@@ -296,6 +330,7 @@ impl WrapCylinder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     #[test]
     fn quadrant_names_follow_opensim() {
@@ -314,6 +349,30 @@ mod tests {
         assert!(WrapCylinder::new(-0.1, 1.0, Quadrant::All).is_none());
         assert!(WrapCylinder::new(0.1, 0.0, Quadrant::All).is_none());
         assert!(WrapCylinder::new(f64::NAN, 1.0, Quadrant::All).is_none());
+    }
+
+    #[test]
+    fn constrained_direction_follows_the_candidate_tangent_points() {
+        // -y active. P1 straight below: both of its candidate tangent points (270° ± β1) lie at
+        // y < 0; P2's r2a lies at y > 0, so OpenSim takes (r1a, r2b): anticlockwise, up the
+        // +x side, where the straight line passes (x ≈ 0.017 at y = 0).
+        let c = WrapCylinder::new(0.04, 1.0, Quadrant::MinusY).unwrap();
+        let (p1, p2) = (Point3::new(0.0, -0.2, 0.0), Point3::new(0.03, 0.15, 0.0));
+        let WrapOutcome::Wrapped { mandatory, path } = c.wrap(&p1, &p2) else {
+            panic!("wraps");
+        };
+        assert!(mandatory);
+        assert_eq!(path.direction, 1.0);
+        let (a1, b1) = (-FRAC_PI_2, (0.04f64 / 0.2).acos());
+        let d2 = 0.03f64.hypot(0.15);
+        let (a2, b2) = (0.15f64.atan2(0.03), (0.04 / d2).acos());
+        let phi = (a2 - b2) - (a1 + b1);
+        assert!(
+            (path.arc_angle - phi).abs() < 1e-12,
+            "{} {phi}",
+            path.arc_angle
+        );
+        assert!(path.t1.x > 0.0 && path.t2.x > 0.0);
     }
 
     #[test]
