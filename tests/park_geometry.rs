@@ -455,3 +455,25 @@ fn fit_meets_the_acceptance_target_except_where_the_wrap_is_not_smooth() {
         }
     }
 }
+
+#[test]
+fn a_model_muscle_missing_from_the_muscle_map_is_named() {
+    let dir = std::env::temp_dir().join(format!("pedalopt-park-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("model.toml");
+    let text = std::fs::read_to_string(root().join("models/standard.toml"))
+        .unwrap()
+        .replacen("name = \"GMAX\"", "name = \"GMED\"", 1);
+    std::fs::write(&model, text).unwrap();
+    let msg = run_fit_paths(&model, &geometry_path(), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("model.toml")
+            && msg.contains("`GMED`")
+            && msg.contains("[muscle_map]")
+            && msg.contains("park2022_paths.toml"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

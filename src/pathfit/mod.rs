@@ -107,6 +107,20 @@ pub enum PathFitError {
         /// OpenSim name looked for.
         muscle: String,
     },
+    /// A model muscle is not in the geometry's `[muscle_map]`.
+    #[error(
+        "{}: muscle `{name}` is not in the [muscle_map] of {}",
+        model.display(),
+        geometry.display()
+    )]
+    NotInMuscleMap {
+        /// Model file.
+        model: PathBuf,
+        /// Geometry file.
+        geometry: PathBuf,
+        /// pedalopt name.
+        name: String,
+    },
     /// A fit is for a muscle the model file does not have.
     #[error("{}: no [[muscle]] has opensim_name `{muscle}`", path.display())]
     MuscleNotInModel {
@@ -140,6 +154,15 @@ pub fn run_fit_paths(
     let options = FitOptions::new(ranges);
     let mut fits = Vec::with_capacity(muscles.len());
     for m in &muscles {
+        if !geometry.muscle_map().is_empty()
+            && !geometry.muscle_map().iter().any(|(n, _)| n == &m.name)
+        {
+            return Err(PathFitError::NotInMuscleMap {
+                model: model_path.to_path_buf(),
+                geometry: geometry_path.to_path_buf(),
+                name: m.name.clone(),
+            });
+        }
         let path = geometry
             .muscle_for(&m.name, &m.opensim_name)
             .ok_or_else(|| PathFitError::MissingMuscle {

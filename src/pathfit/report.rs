@@ -90,10 +90,18 @@ impl fmt::Display for FitReport {
                 ""
             }
         )?;
+        // OpenSim names up to 13 characters (gait10dof18musc) keep the original layout.
+        let name_width = self
+            .fits
+            .iter()
+            .map(|fit| fit.opensim_name.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(13);
         writeln!(f)?;
         writeln!(
             f,
-            "{:<6} {:<13} {:<11} {:>6} {:>9} {:>9}  {:<24} {:<24} {:>8} {:>8}",
+            "{:<6} {:<w$} {:<11} {:>6} {:>9} {:>9}  {:<24} {:<24} {:>8} {:>8}",
             "muscle",
             "opensim",
             "joints",
@@ -103,12 +111,13 @@ impl fmt::Display for FitReport {
             "r rms mm",
             "r max mm",
             "cond",
-            "cond raw"
+            "cond raw",
+            w = name_width
         )?;
         for fit in &self.fits {
             writeln!(
                 f,
-                "{:<6} {:<13} {:<11} {:>6} {:>9.4} {:>9.4}  {:<24} {:<24} {:>8.1e} {:>8.1e}",
+                "{:<6} {:<w$} {:<11} {:>6} {:>9.4} {:>9.4}  {:<24} {:<24} {:>8.1e} {:>8.1e}",
                 fit.name,
                 fit.opensim_name,
                 joint_list(fit),
@@ -118,7 +127,8 @@ impl fmt::Display for FitReport {
                 per_joint(fit, |m| format!("{:.3}", m.rms_mm)),
                 per_joint(fit, |m| format!("{:.3}", m.max_mm)),
                 fit.condition_number,
-                fit.condition_number_unscaled
+                fit.condition_number_unscaled,
+                w = name_width
             )?;
         }
         writeln!(f)?;
