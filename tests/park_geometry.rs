@@ -477,3 +477,43 @@ fn a_model_muscle_missing_from_the_muscle_map_is_named() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Independent plausibility of the whole chain (transcription, joint frames, wraps): at a
+/// mid-pedaling posture each path is close to `l_opt cos(pennation) + l_ts` of the same model
+/// (data/SOURCES.md §1a), the length of a muscle–tendon unit at optimal fibre length with a slack
+/// tendon. A wrong knee frame or body would put a path far off.
+#[test]
+fn lengths_at_mid_pedaling_are_near_optimal_fibre_plus_slack_tendon() {
+    let sources = std::fs::read_to_string(root().join("data/SOURCES.md")).unwrap();
+    let section = between(&sources, "### 1a. Park, Caldwell", "Curves shared");
+    let g = geometry();
+    let q = JointAngles::from_degrees(60.0, 70.0, 5.0);
+    let mut checked = 0;
+    for row in section
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains("_r"))
+    {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let (name, l_opt, l_ts, alpha) = (
+            cells[1],
+            cells[3].parse::<f64>().unwrap(),
+            cells[4].parse::<f64>().unwrap(),
+            cells[5].parse::<f64>().unwrap(),
+        );
+        let reference = l_opt * alpha.cos() + l_ts;
+        let l = g.length(g.muscle(name).unwrap(), &q);
+        println!(
+            "{name}: {l:.4} m vs {reference:.4} m ({:+.1} %)",
+            100.0 * (l / reference - 1.0)
+        );
+        // bfsh140_r (+19 % here) reaches l_opt cos α + l_ts only near 135° of knee flexion
+        // (0.178 m): S1's "140" variant; its points and wrap are checked number by number above.
+        let tolerance = if name == "bfsh140_r" { 0.25 } else { 0.10 };
+        assert!(
+            (l / reference - 1.0).abs() < tolerance,
+            "{name}: {l} vs {reference}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 9);
+}
