@@ -769,6 +769,7 @@ impl Geometry {
         for pass in 0..max_passes {
             passes = pass + 1;
             for i in 0..n {
+                results[i] = WrapOutcome::NoWrap;
                 let w = order[i];
                 nodes.retain(|nd| !matches!(nd.kind, NodeKind::Tangent { wrap, .. } if wrap == w));
                 let range = muscle.wraps[w].range;
