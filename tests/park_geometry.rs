@@ -411,17 +411,21 @@ fn multi_wrap_paths_converge_over_the_fit_range() {
     let g = geometry();
     let m = g.muscle("gasmed_r").unwrap();
     let mut both = 0;
+    let mut max_passes = 0;
     for knee in (15..=135).step_by(10) {
         for ankle in (-40..=30).step_by(10) {
             let q = JointAngles::from_degrees(60.0, knee as f64, ankle as f64);
             let p = g.wrapped_path(m, &q, &g.active_set(m, &q));
             assert!(p.converged, "{knee} {ankle}: {} passes", p.passes);
+            max_passes = max_passes.max(p.passes);
             if p.wrapping(2) == [true, true] {
                 both += 1;
             }
         }
     }
-    println!("gasmed_r wraps over both cylinders at {both} of 104 configurations");
+    println!(
+        "gasmed_r wraps over both cylinders at {both} of 104 configurations; at most {max_passes} passes"
+    );
 }
 
 #[test]
