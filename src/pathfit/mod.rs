@@ -1,9 +1,10 @@
 //! Muscle path fitting (`pedalopt fit-paths`, SPEC §3 "Muscle–tendon length and moment arms").
 //!
-//! 1. [`geometry`]: load the gait10dof18musc via-point geometry
-//!    (`data/geometry/gait10dof18musc_paths.toml`) and compute the exact MTU length of each
-//!    path (straight segments between active points, conditional and moving points, knee
-//!    translation splines; [`spline`] is OpenSim's `SimmSpline`).
+//! 1. [`geometry`]: load a via-point geometry (`data/geometry/gait10dof18musc_paths.toml`,
+//!    `data/geometry/park2022_paths.toml`) and compute the exact MTU length of each path
+//!    (straight segments between active points, conditional and moving points, knee
+//!    translation splines, wrap cylinders; [`spline`] is OpenSim's `SimmSpline`, [`wrap`] its
+//!    `WrapCylinder` in closed form).
 //! 2. [`fit`]: least-squares fit of the separable 4th-order polynomial
 //!    `L = A0 + Σ B_k θ_P^k + Σ C_k θ_D^k` to lengths and moment arms over the model file's
 //!    `[path_fit]` ranges.
@@ -18,14 +19,16 @@ pub mod geometry;
 pub mod model_file;
 pub mod report;
 pub mod spline;
+pub mod wrap;
 
 pub use fit::{
     FitOptions, JointRanges, MomentArmFit, MuscleFit, PathPolynomial, SwitchInRange, fit_muscle,
 };
-pub use geometry::{Geometry, Joint, JointAngles, MusclePath};
+pub use geometry::{Geometry, Joint, JointAngles, MusclePath, WrapObject, WrappedPath};
 pub use model_file::{read_model_inputs, write_paths_into_model};
 pub use report::FitReport;
 pub use spline::{SimmSpline, SplineError};
+pub use wrap::{CylinderPath, Quadrant, WrapCylinder, WrapOutcome};
 
 use std::path::{Path, PathBuf};
 
@@ -104,6 +107,20 @@ pub enum PathFitError {
         /// OpenSim name looked for.
         muscle: String,
     },
+    /// A model muscle is not in the geometry's `[muscle_map]`.
+    #[error(
+        "{}: muscle `{name}` is not in the [muscle_map] of {}",
+        model.display(),
+        geometry.display()
+    )]
+    NotInMuscleMap {
+        /// Model file.
+        model: PathBuf,
+        /// Geometry file.
+        geometry: PathBuf,
+        /// pedalopt name.
+        name: String,
+    },
     /// A fit is for a muscle the model file does not have.
     #[error("{}: no [[muscle]] has opensim_name `{muscle}`", path.display())]
     MuscleNotInModel {
@@ -122,8 +139,9 @@ pub enum PathFitError {
     },
 }
 
-/// Fit the MTU-length polynomial of every `[[muscle]]` of `model_path` (matched by
-/// `opensim_name`) to the via-point geometry in `geometry_path`, over the model's `[path_fit]`
+/// Fit the MTU-length polynomial of every `[[muscle]]` of `model_path` (matched by the
+/// geometry's `[muscle_map]` of pedalopt names if it has one, else by `opensim_name`) to the
+/// via-point geometry in `geometry_path`, over the model's `[path_fit]`
 /// ranges with default [`FitOptions`]. With `write`, the `[muscle.path]` tables of the model
 /// file are replaced (see [`write_paths_into_model`]).
 pub fn run_fit_paths(
@@ -136,8 +154,17 @@ pub fn run_fit_paths(
     let options = FitOptions::new(ranges);
     let mut fits = Vec::with_capacity(muscles.len());
     for m in &muscles {
+        if !geometry.muscle_map().is_empty()
+            && !geometry.muscle_map().iter().any(|(n, _)| n == &m.name)
+        {
+            return Err(PathFitError::NotInMuscleMap {
+                model: model_path.to_path_buf(),
+                geometry: geometry_path.to_path_buf(),
+                name: m.name.clone(),
+            });
+        }
         let path = geometry
-            .muscle(&m.opensim_name)
+            .muscle_for(&m.name, &m.opensim_name)
             .ok_or_else(|| PathFitError::MissingMuscle {
                 model: model_path.to_path_buf(),
                 geometry: geometry_path.to_path_buf(),
@@ -152,6 +179,8 @@ pub fn run_fit_paths(
         options,
         fits,
         written: false,
+        geometry_label: geometry.label().map(str::to_string),
+        wrapped: geometry.muscles().iter().any(|m| m.has_wraps()),
     };
     if write {
         write_paths_into_model(model_path, &report)?;

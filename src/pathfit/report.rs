@@ -18,6 +18,10 @@ pub struct FitReport {
     pub fits: Vec<MuscleFit>,
     /// Whether the `path` tables were written into the model file.
     pub written: bool,
+    /// Short name of the geometry's source (`provenance.label`); `None`: gait10dof18musc (S2).
+    pub geometry_label: Option<String>,
+    /// Whether the geometry has paths with wrap objects (their exact moment arms are analytic).
+    pub wrapped: bool,
 }
 
 impl FitReport {
@@ -34,8 +38,11 @@ impl FitReport {
     pub fn path_source(&self) -> String {
         let geometry = crate::paths::display_relative_to_crate(&self.geometry_path);
         format!(
-            "fitted by `pedalopt fit-paths` to S2 gait10dof18musc via points ({}); ranges {}; \
+            "fitted by `pedalopt fit-paths` to {} via points ({}); ranges {}; \
              separable 4th-order polynomial (SPEC §3)",
+            self.geometry_label
+                .as_deref()
+                .unwrap_or("S2 gait10dof18musc"),
             geometry.display(),
             self.options.ranges.describe()
         )
@@ -70,18 +77,31 @@ impl fmt::Display for FitReport {
         writeln!(
             f,
             "grid: {}, step {} deg; weights: length {} /m, moment arm {} /(m/rad); \
-             exact moment arms by central differences, conditional active set frozen; \
+             exact moment arms by central differences, conditional active set frozen{}; \
              cond = 2-norm condition number of the column-equilibrated (raw) LSQ matrix, \
              solved by SVD",
             o.ranges.describe(),
             o.grid_step_deg,
             o.length_weight,
-            o.moment_arm_weight
+            o.moment_arm_weight,
+            if self.wrapped {
+                " (paths with wrap objects: analytic, envelope theorem)"
+            } else {
+                ""
+            }
         )?;
+        // OpenSim names up to 13 characters (gait10dof18musc) keep the original layout.
+        let name_width = self
+            .fits
+            .iter()
+            .map(|fit| fit.opensim_name.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(13);
         writeln!(f)?;
         writeln!(
             f,
-            "{:<6} {:<13} {:<11} {:>6} {:>9} {:>9}  {:<24} {:<24} {:>8} {:>8}",
+            "{:<6} {:<w$} {:<11} {:>6} {:>9} {:>9}  {:<24} {:<24} {:>8} {:>8}",
             "muscle",
             "opensim",
             "joints",
@@ -91,12 +111,13 @@ impl fmt::Display for FitReport {
             "r rms mm",
             "r max mm",
             "cond",
-            "cond raw"
+            "cond raw",
+            w = name_width
         )?;
         for fit in &self.fits {
             writeln!(
                 f,
-                "{:<6} {:<13} {:<11} {:>6} {:>9.4} {:>9.4}  {:<24} {:<24} {:>8.1e} {:>8.1e}",
+                "{:<6} {:<w$} {:<11} {:>6} {:>9.4} {:>9.4}  {:<24} {:<24} {:>8.1e} {:>8.1e}",
                 fit.name,
                 fit.opensim_name,
                 joint_list(fit),
@@ -106,7 +127,8 @@ impl fmt::Display for FitReport {
                 per_joint(fit, |m| format!("{:.3}", m.rms_mm)),
                 per_joint(fit, |m| format!("{:.3}", m.max_mm)),
                 fit.condition_number,
-                fit.condition_number_unscaled
+                fit.condition_number_unscaled,
+                w = name_width
             )?;
         }
         writeln!(f)?;
