@@ -43,6 +43,12 @@ enum Command {
         /// Relative tolerance of the integrator (absolute = rtol / 100).
         #[arg(long, default_value_t = 1e-6)]
         rtol: f64,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
+        /// Allow more than 200 revolutions.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Isometric joint torque–angle relations at full activation.
     TorqueAngle {
@@ -52,6 +58,9 @@ enum Command {
         /// Grid step [deg].
         #[arg(long, default_value_t = 5.0)]
         step: f64,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Solve one periodic revolution by direct collocation.
     Solve {
@@ -85,6 +94,12 @@ enum Command {
         ordering: pedalopt::commands::solve::Ordering,
         #[arg(long)]
         quiet: bool,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
+        /// Allow more than 2000 mesh intervals.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Check the whole problem's Jacobian and gradient against finite differences.
     CheckDerivatives {
@@ -119,12 +134,18 @@ enum Command {
         /// (default: the shipped models/).
         #[arg(long)]
         models_dir: Option<PathBuf>,
+        /// Replace an existing study directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Build the tracking reference (raw + derived channels incl. joint moments by inverse dynamics).
     Reference {
         model: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Re-simulate a solution's excitations with the forward simulator and report the drift.
     Verify {
@@ -155,7 +176,8 @@ enum Command {
         /// Base pattern of the initial guesses (block excitation TOML; default: built-in).
         #[arg(long)]
         start: Option<PathBuf>,
-        /// Continue from a protocol checkpoint (anneal.checkpoint.json).
+        /// Continue from a protocol checkpoint (anneal.checkpoint.json); when it is the one in
+        /// --out, that result is continued and replaced.
         #[arg(long)]
         resume: Option<PathBuf>,
         #[arg(long)]
@@ -168,6 +190,9 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Evaluate two result directories with the same simulator and metrics, side by side.
     Compare {
@@ -192,6 +217,9 @@ enum Command {
         nodes: usize,
         #[arg(long)]
         reference: Option<PathBuf>,
+        /// Replace an existing --out file and --refine directory (<annealing dir>/refined).
+        #[arg(long)]
+        force: bool,
     },
     /// Build a 10-muscle variant: split a biarticular muscle (RECT, HAMS or GAST) into two
     /// uniarticular ones and fit their and the neighbouring uniarticular muscles' F_max, L_opt
@@ -230,6 +258,9 @@ enum Command {
         /// seed in the report).
         #[arg(long)]
         no_curves_comparison: bool,
+        /// Replace an existing --out model file and report.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -291,10 +322,23 @@ fn main() {
             revolutions,
             out,
             rtol,
-        } => commands::simulate::run(&model, &excitations, revolutions, &out, rtol),
-        Command::TorqueAngle { model, out, step } => {
-            commands::torque_angle::run(&model, &out, step)
-        }
+            force,
+            allow_large,
+        } => commands::simulate::run(&commands::simulate::SimulateArgs {
+            model,
+            excitations,
+            revolutions,
+            out,
+            rtol,
+            force,
+            allow_large,
+        }),
+        Command::TorqueAngle {
+            model,
+            out,
+            step,
+            force,
+        } => commands::torque_angle::run(&model, &out, step, force),
         Command::Solve {
             model,
             criterion,
@@ -308,6 +352,8 @@ fn main() {
             reference,
             ordering,
             quiet,
+            force,
+            allow_large,
         } => commands::solve::run(&commands::solve::SolveArgs {
             model,
             criterion,
@@ -321,6 +367,8 @@ fn main() {
             quiet,
             reference,
             ordering,
+            force,
+            allow_large,
         }),
         Command::CheckDerivatives {
             model,
@@ -329,7 +377,7 @@ fn main() {
             nodes,
             scheme,
         } => commands::check_derivatives::run(&model, &criterion, exponent, nodes, scheme),
-        Command::Reference { model, out } => commands::reference::run(&model, &out),
+        Command::Reference { model, out, force } => commands::reference::run(&model, &out, force),
         Command::Study {
             which,
             out,
@@ -338,6 +386,7 @@ fn main() {
             anneal_evaluations,
             seed,
             models_dir,
+            force,
         } => match which.as_str() {
             "one" => match model
                 .map(Ok)
@@ -351,6 +400,7 @@ fn main() {
                         nodes,
                         anneal_evaluations,
                         seed,
+                        force,
                     },
                 ),
             },
@@ -367,6 +417,7 @@ fn main() {
                             .collect(),
                         out,
                         nodes,
+                        force,
                     },
                 ),
             },
@@ -385,6 +436,7 @@ fn main() {
             starts,
             fibre_range,
             no_curves_comparison,
+            force,
         } => commands::split_model::run(&commands::split_model::SplitModelArgs {
             model,
             muscle,
@@ -397,6 +449,7 @@ fn main() {
             starts,
             fibre_range,
             curves_comparison: !no_curves_comparison,
+            force,
         }),
         Command::Anneal {
             model,
@@ -411,6 +464,7 @@ fn main() {
             reference,
             threads,
             quiet,
+            force,
         } => commands::anneal::run(&commands::anneal::AnnealArgs {
             model,
             criterion,
@@ -424,6 +478,7 @@ fn main() {
             reference,
             threads,
             quiet,
+            force,
         }),
         Command::Compare {
             a,
@@ -435,6 +490,7 @@ fn main() {
             refine,
             nodes,
             reference,
+            force,
         } => commands::compare::run(&commands::compare::CompareArgs {
             a,
             b,
@@ -445,6 +501,7 @@ fn main() {
             refine,
             nodes,
             reference,
+            force,
         }),
     };
     match result {

@@ -309,6 +309,7 @@ fn args(dir: &Path, out: &str, config: &Path, resume: Option<PathBuf>) -> Anneal
         reference: None,
         threads: None,
         quiet: true,
+        force: false,
     }
 }
 

@@ -37,6 +37,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// Evaluations between the progress lines printed when stderr is not a terminal.
+pub const PROGRESS_EVERY: u64 = 50;
+
 /// Name of the protocol checkpoint file in the output directory.
 pub const CHECKPOINT_FILE: &str = "anneal.checkpoint.json";
 
@@ -54,6 +57,9 @@ pub struct AnnealArgs {
     pub reference: Option<PathBuf>,
     pub threads: Option<usize>,
     pub quiet: bool,
+    /// Replace an existing result directory `out` (without it an existing `out` is refused,
+    /// unless `resume` is the checkpoint stored in it: the run is continued and replaced).
+    pub force: bool,
 }
 
 /// A budget per run.
@@ -188,6 +194,8 @@ pub struct AnnealReport {
     pub task_met: bool,
     /// Every run (without wall-clock times; those are in `timing.json`).
     pub runs: Vec<RunSummary>,
+    /// Model (absolute path and content hash), criterion, settings and tool.
+    pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
 /// `timing.json`: every wall-clock time of an anneal.
@@ -221,9 +229,20 @@ pub fn anneal(
 ) -> Result<ProtocolOutcome, String> {
     let best = Mutex::new(f64::INFINITY);
     let count = AtomicU64::new(0);
+    // Without a terminal the bar is hidden: a plain line every PROGRESS_EVERY evaluations.
+    let plain = progress.is_some() && !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
     let objective = |x: &[f64]| {
         let v = problem.objective(x);
         let k = count.fetch_add(1, Ordering::Relaxed) + 1;
+        if plain && k % PROGRESS_EVERY == 0 {
+            let b = best.lock().unwrap_or_else(|e| e.into_inner());
+            eprintln!(
+                "[{:.0} s] evaluations {k} (this session), best J {:.5}",
+                started.elapsed().as_secs_f64(),
+                b.min(v)
+            );
+        }
         if let Some(pb) = progress {
             let mut b = best.lock().unwrap_or_else(|e| e.into_inner());
             if v < *b {
@@ -270,7 +289,17 @@ pub fn write_outputs(
 ) -> Result<(SolveSummary, AnnealReport), String> {
     super::create_dir(out)?;
     let sys = &problem.system;
-    let model = model_path.display().to_string();
+    let provenance = crate::io::result_dir::Provenance::new(
+        model_path,
+        Some(&problem.criterion.name),
+        serde_json::json!({
+            "kind": "annealing",
+            "seed": seed,
+            "criterion": problem.criterion,
+            "shooting": problem.config,
+        }),
+    )?;
+    let model = provenance.model_path.clone();
     let last = problem.last_revolution(run);
     let title = format!(
         "{} (annealing, seed {seed}, last of {} revolutions)",
@@ -291,6 +320,7 @@ pub fn write_outputs(
         ],
     )?;
     let mut sol = SolutionFile::from_samples(sys, last, "annealing", &model);
+    sol.provenance = Some(provenance.clone());
     centre_crank_angle(&mut sol);
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)
         .map_err(|e| e.to_string())?;
@@ -376,6 +406,7 @@ pub fn write_outputs(
             ),
         ],
         revolution: rev,
+        provenance: Some(provenance.clone()),
     };
     crate::io::json::write_json_pretty(out.join("summary.json"), &summary)
         .map_err(|e| e.to_string())?;
@@ -414,6 +445,7 @@ pub fn write_outputs(
         final_evaluation: final_eval.clone(),
         task_met: met,
         runs,
+        provenance: Some(provenance),
     };
     crate::io::json::write_json_pretty(out.join("anneal.json"), &report)
         .map_err(|e| e.to_string())?;
@@ -502,10 +534,27 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
         .transpose()?;
     let resumed = resume.is_some();
     let done_before = resume.as_ref().map_or(0, |c| c.evaluations());
-    super::create_dir(&args.out)?;
-    let identity = problem_identity(&problem, &args.model.display().to_string(), &reference_name);
+    // The output location is checked before any annealing: an existing result is replaced
+    // only with --force, or when --resume continues the run stored in it.
+    let resumes_out = args.resume.as_deref().is_some_and(|r| {
+        let r = crate::io::result_dir::canonical_target(r);
+        r.parent() == Some(crate::io::result_dir::canonical_target(&args.out).as_path())
+    });
+    if args.out.exists() && !(args.force || resumes_out) {
+        return Err(format!(
+            "--out {} exists; refusing to replace an earlier result (add --resume {} to continue it, --force to replace it, or choose another directory)",
+            args.out.display(),
+            args.out.join(CHECKPOINT_FILE).display()
+        ));
+    }
+    let mut result_dir = crate::io::result_dir::ResultDir::prepare(&args.out, true, "--out")?;
+    // An interrupted or failed anneal leaves its temporary directory with the checkpoint.
+    result_dir.keep_on_failure();
+    let model_hash = crate::io::result_dir::hash_file(&args.model)?;
+    let identity = problem_identity(&problem, &model_hash, &reference_name);
+    let checkpoint_path = result_dir.path().join(CHECKPOINT_FILE);
     let options = ProtocolOptions {
-        checkpoint_path: Some(args.out.join(CHECKPOINT_FILE)),
+        checkpoint_path: Some(checkpoint_path.clone()),
         interrupt_after_checkpoints: None,
     };
     let ms = &problem.config.multi_start;
@@ -528,8 +577,9 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
         pb.set_position(done_before);
         Some(pb)
     };
+    let threads = rayon::current_num_threads();
     eprintln!(
-        "annealing {} parameters ({} criterion), {} initial guesses × {} runs + {} refine runs, budget {} per run, seed {}, {} threads",
+        "annealing {} parameters ({} criterion), {} initial guesses × {} runs + {} refine runs = {n_runs} runs, budget {} PER RUN, seed {}, {threads} threads",
         problem.parameters.dim(),
         problem.criterion.name,
         starts.len(),
@@ -540,8 +590,31 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
             None => format!("{} evaluations", settings.max_evaluations),
         },
         args.seed,
-        rayon::current_num_threads()
     );
+    if !args.quiet {
+        // One timed evaluation of the first start for the estimate (not part of the protocol).
+        let t = std::time::Instant::now();
+        let _ = problem.objective(&starts[0]);
+        let per_eval = t.elapsed().as_secs_f64();
+        match settings.max_wall_seconds {
+            None => {
+                let total = n_runs as u64 * settings.max_evaluations;
+                let left = total.saturating_sub(done_before);
+                eprintln!(
+                    "  in total {total} evaluations ({left} still to do); estimated time {:.0} s ({per_eval:.3} s per evaluation, {threads} threads)",
+                    left as f64 * per_eval / (threads.min(n_runs).max(1)) as f64
+                );
+            }
+            Some(t) => eprintln!(
+                "  in total about {:.0} s of wall-clock time for {n_runs} runs (runs share {threads} threads)",
+                t * n_runs as f64 / (threads.min(n_runs).max(1)) as f64
+            ),
+        }
+        eprintln!(
+            "  checkpoints: {} (if interrupted, continue with --resume that file)",
+            checkpoint_path.display()
+        );
+    }
     let outcome = anneal(
         &problem,
         &settings,
@@ -559,7 +632,7 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
     let final_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let (summary, report) = write_outputs(
-        &args.out,
+        result_dir.path(),
         &problem,
         &args.model,
         &reference,
@@ -572,7 +645,7 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
     let run_seconds: f64 = outcome.timing.iter().map(|t| t.elapsed_seconds).sum();
     let timing = AnnealTiming {
         format_version: 1,
-        threads: rayon::current_num_threads(),
+        threads,
         protocol_seconds: outcome.wall_seconds,
         time_to_best_seconds: outcome.time_to_best(),
         evaluations: report.evaluations,
@@ -582,8 +655,22 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
         resumed,
         runs: outcome.timing.clone(),
     };
-    crate::io::json::write_json_pretty(args.out.join("timing.json"), &timing)
+    crate::io::json::write_json_pretty(result_dir.path().join("timing.json"), &timing)
         .map_err(|e| e.to_string())?;
+    result_dir.commit()?;
+    // A run resumed from the checkpoint of an interrupted one: its temporary directory is done.
+    if let Some(dir) = args.resume.as_deref().and_then(Path::parent) {
+        let prefix = format!(
+            "{}.partial-",
+            args.out.file_name().unwrap_or_default().to_string_lossy()
+        );
+        if dir
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(&prefix))
+        {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
     print_report(&summary, &report, &timing);
     println!("outputs in {}", args.out.display());
     if !report.task_met {

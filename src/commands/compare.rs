@@ -44,12 +44,54 @@ pub struct CompareArgs {
     pub refine: bool,
     pub nodes: usize,
     pub reference: Option<PathBuf>,
+    /// Replace an existing `--out` file and `--refine` directory.
+    pub force: bool,
+}
+
+/// The model a result directory was made with (its recorded absolute path, or for older
+/// results the path as recorded), or `given`; checked against the recorded content hash.
+pub fn model_of(dir: &Path, given: Option<&Path>) -> Result<PathBuf, String> {
+    use crate::io::result_dir;
+    let file = SolutionFile::file_of(dir);
+    let sol = SolutionFile::load(dir).ok();
+    let summary = read_summary(dir);
+    let provenance: Option<result_dir::Provenance> =
+        sol.as_ref().and_then(|s| s.provenance.clone()).or_else(|| {
+            summary
+                .as_ref()
+                .and_then(|s| serde_json::from_value(s["provenance"].clone()).ok())
+        });
+    let legacy = sol
+        .as_ref()
+        .map(|s| s.model.clone())
+        .or_else(|| {
+            summary
+                .as_ref()
+                .and_then(|s| s["model"].as_str().map(String::from))
+        })
+        .unwrap_or_default();
+    let model = match given {
+        Some(m) => m.to_path_buf(),
+        None => {
+            if provenance.is_none() && legacy.is_empty() {
+                return Err(format!(
+                    "{}: no model recorded; give --model",
+                    dir.display()
+                ));
+            }
+            result_dir::recorded_model(&file, provenance.as_ref(), &legacy)?
+        }
+    };
+    result_dir::check_model(&file, provenance.as_ref(), &model)?;
+    Ok(model)
 }
 
 /// One solution, re-simulated and measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Measured {
     pub dir: String,
+    /// The model it was re-simulated on: absolute path and content hash.
+    pub model: String,
     /// `collocation`, `annealing`, `simulation` (from its summary.json).
     pub kind: String,
     /// Its criterion label and objective as recorded by the method that produced it.
@@ -259,6 +301,7 @@ pub fn measure(
         .collect();
     Ok(Measured {
         dir: dir.display().to_string(),
+        model: String::new(),
         kind,
         recorded_criterion,
         recorded_objective,
@@ -295,6 +338,7 @@ pub fn markdown_table(columns: &[(&str, &Measured)], criterion: &CriterionConfig
         ))
     };
     row("kind", &|m| m.kind.clone());
+    row("re-simulated on model", &|m| m.model.clone());
     row("re-simulated from", &|m| m.simulation.clone());
     row("criterion as recorded by its method", &|m| {
         format!(
@@ -471,21 +515,42 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             .map_err(|e| format!("anneal.json shooting settings: {e}"))?,
         None => ShootingConfig::default(),
     };
-    let model_path = match &args.model {
-        Some(m) => m.clone(),
-        None => {
-            let m = sa
-                .as_ref()
-                .and_then(|s| s["model"].as_str().map(String::from))
-                .or_else(|| SolutionFile::load(&args.a).ok().map(|s| s.model))
-                .ok_or("no model recorded; give --model")?;
-            PathBuf::from(m)
-        }
-    };
-    let sys = super::load_system(&model_path)?;
-    let reference =
-        crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
-    let problem = ShootingProblem::new(sys.clone(), criterion.clone(), &reference, config)?;
+    // Each side is re-simulated on its own model (or on --model, which must be the model of
+    // both); the hashes are checked before any work.
+    let model_a = model_of(&args.a, args.model.as_deref())?;
+    let model_b = model_of(&args.b, args.model.as_deref())?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.a.join("compare.md"));
+    crate::io::result_dir::check_output_file(&out, args.force, "--out")?;
+    let hash_a = crate::io::result_dir::hash_file(&model_a)?;
+    let hash_b = crate::io::result_dir::hash_file(&model_b)?;
+    let side =
+        |model: &Path, hash: &str| -> Result<(ShootingProblem, ReferenceSet, String), String> {
+            let sys = super::load_system(model)?;
+            let reference =
+                crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
+            let problem = ShootingProblem::new(sys, criterion.clone(), &reference, config.clone())?;
+            let label = format!(
+                "{} ({hash})",
+                crate::io::result_dir::absolute(model).display()
+            );
+            Ok((problem, reference, label))
+        };
+    let (problem_a, reference_a, label_a) = side(&model_a, &hash_a)?;
+    if hash_b != hash_a {
+        eprintln!(
+            "note: {} and {} were made with different models; each is re-simulated on its own: {} on {label_a}, {} on {label_b}",
+            args.a.display(),
+            args.b.display(),
+            args.a.display(),
+            args.b.display(),
+            label_b = crate::io::result_dir::absolute(&model_b).display()
+        );
+    }
+    let (problem_b, reference_b, label_b) = side(&model_b, &hash_b)?;
+    let problem = &problem_a;
     for (d, s) in [(&args.a, &sa), (&args.b, &sb)] {
         if let Some(label) = s.as_ref().and_then(|s| s["criterion"].as_str())
             && label != criterion.name
@@ -497,8 +562,10 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             );
         }
     }
-    let ma = measure(&problem, &args.a, &reference)?;
-    let mb = measure(&problem, &args.b, &reference)?;
+    let mut ma = measure(&problem_a, &args.a, &reference_a)?;
+    ma.model = label_a.clone();
+    let mut mb = measure(&problem_b, &args.b, &reference_b)?;
+    mb.model = label_b.clone();
     let label = |d: &Path, m: &Measured| format!("{} ({})", d.display(), m.kind);
     let (la, lb) = (label(&args.a, &ma), label(&args.b, &mb));
     let mut columns: Vec<(String, Measured)> = vec![(la, ma), (lb, mb)];
@@ -512,7 +579,15 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             .find(|(_, m)| m.dir == adir.display().to_string())
             .map(|(_, m)| m.score.criterion)
             .unwrap_or(f64::NAN);
-        let guess = super::solve::guess_from(Some(adir), &sys)?;
+        let (sys, model_path, problem, reference) = if adir == &args.a {
+            (&problem_a.system, &model_a, &problem_a, &reference_a)
+        } else {
+            (&problem_b.system, &model_b, &problem_b, &reference_b)
+        };
+        let rdir = adir.join("refined");
+        let result_dir =
+            crate::io::result_dir::ResultDir::prepare(&rdir, args.force, "--refine output")?;
+        let guess = super::solve::guess_from_model(Some(adir), sys, Some(model_path))?;
         let settings = crate::solve::SolveSettings {
             criterion: criterion.clone(),
             intervals: args.nodes,
@@ -525,18 +600,23 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             args.nodes,
             adir.display()
         );
-        let outcome = crate::solve::solve(&sys, &settings, &reference, None)?;
-        let rdir = adir.join("refined");
+        let outcome = crate::solve::solve(sys, &settings, reference, None)?;
         let summary = super::solve::write_outputs(
-            &rdir,
-            &sys,
-            &model_path,
+            result_dir.path(),
+            sys,
+            model_path,
             &settings,
             &outcome,
-            &reference,
+            reference,
             "collocation",
         )?;
-        let m = measure(&problem, &rdir, &reference)?;
+        result_dir.commit()?;
+        let mut m = measure(problem, &rdir, reference)?;
+        m.model = if adir == &args.a {
+            label_a.clone()
+        } else {
+            label_b.clone()
+        };
         refine_report = Some(RefineReport {
             from: adir.display().to_string(),
             out: rdir.display().to_string(),
@@ -560,11 +640,20 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
     let table = markdown_table(&cols, &criterion);
     let (ma, mb) = (&columns[0].1, &columns[1].1);
     let mut text = format!(
-        "# Comparison: {} vs {}\n\nBoth re-simulated with the same forward simulator (default integrator settings) and scored with {} \
+        "# Comparison: {} vs {}\n\nModels: {} on {}; {} on {}{}.\n\nBoth re-simulated with the same forward simulator (default integrator settings) and scored with {} \
          (criterion terms as in collocation; shooting penalty weights: cadence {}, power {}, final crank angle {}). \
          Excitation on–off: right leg, excitation ≥ {}.\n\n",
         args.a.display(),
         args.b.display(),
+        args.a.display(),
+        label_a,
+        args.b.display(),
+        label_b,
+        if hash_a == hash_b {
+            " (the same model)"
+        } else {
+            " (different models: each side is re-simulated on its own)"
+        },
         criterion.name,
         problem.config.weights.cadence,
         problem.config.weights.power,
@@ -596,11 +685,7 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             if r.at_or_below_annealing { "at or below annealing's" } else { "NOT at or below annealing's" }
         ));
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| args.a.join("compare.md"));
-    std::fs::write(&out, &text).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    crate::io::result_dir::write_file_atomic(&out, text.as_bytes())?;
     println!("{text}");
     println!("written to {}", out.display());
     Ok(

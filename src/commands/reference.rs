@@ -8,10 +8,12 @@ use crate::io::plot::{Band, Figure, Panel, write_svg};
 use std::fmt::Write;
 use std::path::Path;
 
-pub fn run(model: &Path, out: &Path) -> Result<i32, String> {
+pub fn run(model: &Path, out: &Path, force: bool) -> Result<i32, String> {
     let sys = super::load_system(model)?;
+    let result_dir = crate::io::result_dir::ResultDir::prepare(out, force, "--out")?;
+    let target = out;
+    let out = result_dir.path();
     let reference = crate::studies::reference_moments::reference_with_moments(&sys)?;
-    super::create_dir(out)?;
     let mut table = Table::new();
     table
         .push_comment(format!(
@@ -31,8 +33,14 @@ pub fn run(model: &Path, out: &Path) -> Result<i32, String> {
         md,
         "Built by `pedalopt reference {} --out {}` ({}).",
         model.display(),
-        out.display(),
+        target.display(),
         super::tool_version()
+    );
+    let _ = writeln!(
+        md,
+        "Model: `{}`, content hash `{}`.",
+        crate::io::result_dir::absolute(model).display(),
+        crate::io::result_dir::hash_file(model)?
     );
     let _ = writeln!(
         md,
@@ -75,6 +83,7 @@ pub fn run(model: &Path, out: &Path) -> Result<i32, String> {
     std::fs::write(out.join("reference_channels.md"), md)
         .map_err(|e| format!("cannot write: {e}"))?;
     write_svg(out.join("reference_channels.svg"), &fig).map_err(|e| e.to_string())?;
+    let out = result_dir.commit()?;
     println!(
         "reference channels written to {} (CSV, Markdown provenance, SVG)",
         out.display()

@@ -52,6 +52,8 @@ pub fn load_excitation(path: &Path, sys: &System) -> Result<Excitation, String> 
             .map(|k| cols.iter().map(|c| c[k].max(umin)).collect())
             .collect();
         let last = *times.last().unwrap();
+        crate::simulate::excitation::check_period(last, period)
+            .map_err(|e| format!("{}: last `time_s` (the period): {e}", path.display()))?;
         Ok(Excitation::Sampled {
             period: last,
             times,
@@ -104,6 +106,7 @@ pub struct SimulationSummary {
     pub error_estimate: ErrorEstimate,
     pub last_revolution: RevolutionSummary,
     pub rmsd_sd_units: std::collections::BTreeMap<String, f64>,
+    pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
 /// Samples of revolution `k` (0-based) of a run sampled `per_rev` times per revolution.
@@ -160,16 +163,48 @@ pub fn run_simulation(
     Ok((run, est))
 }
 
-pub fn run(
-    model: &Path,
-    excitations: &Path,
-    revolutions: usize,
-    out: &Path,
-    rtol: f64,
-) -> Result<i32, String> {
+/// Options of the command.
+pub struct SimulateArgs {
+    pub model: std::path::PathBuf,
+    pub excitations: std::path::PathBuf,
+    pub revolutions: usize,
+    pub out: std::path::PathBuf,
+    pub rtol: f64,
+    /// Replace an existing result directory `out`.
+    pub force: bool,
+    /// Allow more than [`MAX_REVOLUTIONS`].
+    pub allow_large: bool,
+}
+
+/// Largest `--revolutions` accepted without `--allow-large`.
+pub const MAX_REVOLUTIONS: usize = 200;
+
+/// Rough memory per simulated revolution [bytes]: 360 samples of about 1 kB, twice (the run
+/// and its error estimate).
+pub const BYTES_PER_REVOLUTION: f64 = 2.0 * 360.0 * 1.0e3;
+
+/// The `--revolutions` limit: at least 1, at most [`MAX_REVOLUTIONS`] unless `allow_large`.
+pub fn check_revolutions(revolutions: usize, allow_large: bool) -> Result<(), String> {
     if revolutions == 0 {
         return Err("--revolutions must be at least 1".into());
     }
+    if revolutions > MAX_REVOLUTIONS && !allow_large {
+        return Err(format!(
+            "--revolutions {revolutions} exceeds the limit of {MAX_REVOLUTIONS} (it would hold roughly {:.1} GB of samples in memory); add --allow-large to run it anyway",
+            revolutions as f64 * BYTES_PER_REVOLUTION / 1e9
+        ));
+    }
+    Ok(())
+}
+
+pub fn run(args: &SimulateArgs) -> Result<i32, String> {
+    let (model, excitations, revolutions, rtol) = (
+        args.model.as_path(),
+        args.excitations.as_path(),
+        args.revolutions,
+        args.rtol,
+    );
+    check_revolutions(revolutions, args.allow_large)?;
     if !(rtol.is_finite() && rtol > 0.0 && rtol < 0.1) {
         return Err(format!("--rtol must lie in (0, 0.1) (got {rtol})"));
     }
@@ -178,13 +213,19 @@ pub fn run(
     let exc = load_excitation(excitations, &sys)?;
     let fm = ForwardModel::new(&sys, &exc, SimulationOptions::default());
     let start = fm.start_state(reference_start_feet(&reference))?;
+    let result_dir = crate::io::result_dir::ResultDir::prepare(&args.out, args.force, "--out")?;
+    let out = result_dir.path();
     let integrator = IntegratorSettings {
         rtol,
         atol: rtol * 1e-2,
         ..Default::default()
     };
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        eprintln!(
+            "simulating {revolutions} revolutions (and again at 10x tighter tolerances for the error estimate)"
+        );
+    }
     let (result, est) = run_simulation(&sys, &exc, &start, revolutions, integrator)?;
-    super::create_dir(out)?;
     let per_rev = SimulationOptions::default().samples_per_revolution;
     for k in 0..revolutions {
         let rev = revolution(&result.samples, k, per_rev);
@@ -205,12 +246,20 @@ pub fn run(
         )?;
     }
     let last = revolution(&result.samples, revolutions - 1, per_rev);
-    let sol = super::solve::SolutionFile::from_samples(
-        &sys,
-        last,
-        "simulation",
-        &model.display().to_string(),
-    );
+    let provenance = crate::io::result_dir::Provenance::new(
+        model,
+        None,
+        serde_json::json!({
+            "kind": "simulation",
+            "excitations": crate::io::result_dir::absolute(excitations).display().to_string(),
+            "excitations_hash": crate::io::result_dir::hash_file(excitations)?,
+            "revolutions": revolutions,
+            "rtol": rtol,
+        }),
+    )?;
+    let mut sol =
+        super::solve::SolutionFile::from_samples(&sys, last, "simulation", &provenance.model_path);
+    sol.provenance = Some(provenance.clone());
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)
         .map_err(|e| e.to_string())?;
     let (summary, rmsd) = crate::outputs::write_revolution(
@@ -225,7 +274,7 @@ pub fn run(
         format_version: crate::outputs::SUMMARY_FORMAT_VERSION,
         tool: super::tool_version(),
         kind: "simulation",
-        model: model.display().to_string(),
+        model: provenance.model_path.clone(),
         excitations: excitations.display().to_string(),
         revolutions,
         cadence_rpm: summary.cadence_rpm,
@@ -235,8 +284,10 @@ pub fn run(
         error_estimate: est,
         last_revolution: summary,
         rmsd_sd_units: rmsd.into_iter().collect(),
+        provenance: Some(provenance),
     };
     crate::io::json::write_json_pretty(out.join("summary.json"), &s).map_err(|e| e.to_string())?;
+    let out = result_dir.commit()?;
     println!(
         "simulated {revolutions} revolutions ({} steps, {} rejected; estimated global error at the end: crank {:.2e} deg, feet {:.2e} deg, activation {:.2e})",
         s.integrator.accepted_steps,

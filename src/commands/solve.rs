@@ -24,6 +24,10 @@ pub struct SolutionFile {
     pub variables: Vec<String>,
     pub times: Vec<f64>,
     pub points: Vec<Vec<f64>>,
+    /// Model (absolute path and content hash), criterion, settings and tool of the result;
+    /// absent in files written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
 impl SolutionFile {
@@ -72,28 +76,61 @@ impl SolutionFile {
             variables: dae_names,
             times: samples[..n].iter().map(|s| s.time - t0).collect(),
             points,
+            provenance: None,
+        }
+    }
+
+    /// The `solution.json` of a result directory, or the file itself.
+    pub fn file_of(path: &Path) -> PathBuf {
+        if path.is_dir() {
+            path.join("solution.json")
+        } else {
+            path.to_path_buf()
         }
     }
 
     pub fn load(path: &Path) -> Result<SolutionFile, String> {
-        let file = if path.is_dir() {
-            path.join("solution.json")
-        } else {
-            path.to_path_buf()
-        };
-        let s: SolutionFile = crate::io::json::read_json(&file).map_err(|e| e.to_string())?;
+        let file = Self::file_of(path);
+        let text = std::fs::read_to_string(&file)
+            .map_err(|e| format!("cannot read solution file {}: {e}", file.display()))?;
+        Self::from_json_str(&text, &file.display().to_string())
+    }
+
+    /// Parse and check the shape of a solution file's text; `origin` names it in errors.
+    pub fn from_json_str(text: &str, origin: &str) -> Result<SolutionFile, String> {
+        let s: SolutionFile =
+            serde_json::from_str(text).map_err(|e| format!("{origin}: JSON: {e}"))?;
         if s.format_version != 1 {
             return Err(format!(
-                "{}: format_version {} not supported",
-                file.display(),
+                "{origin}: format_version {} not supported",
                 s.format_version
             ));
         }
         if s.times.len() != s.points.len() || s.points.iter().any(|p| p.len() != s.variables.len())
         {
             return Err(format!(
-                "{}: times, points and variables do not match in size",
-                file.display()
+                "{origin}: times, points and variables do not match in size"
+            ));
+        }
+        if s.points.len() < 2 {
+            return Err(format!(
+                "{origin}: {} points; a solution needs at least 2",
+                s.points.len()
+            ));
+        }
+        if !(s.period_s.is_finite() && s.period_s > 0.0) {
+            return Err(format!(
+                "{origin}: period_s must be positive and finite (got {})",
+                s.period_s
+            ));
+        }
+        if s.times[0] < 0.0
+            || s.times.windows(2).any(|w| !(w[1] > w[0]))
+            || !s.times.iter().all(|t| t.is_finite() && *t < s.period_s)
+        {
+            return Err(format!(
+                "{origin}: `times` must increase from 0 and stay below period_s = {}",
+                s.period_s
             ));
         }
         Ok(s)
@@ -135,6 +172,9 @@ pub struct SolveSummary {
     /// MUMPS's fill-reducing ordering (`mumps_pivot_order`: 0 AMD, 2 AMF, 3 SCOTCH), when set.
     pub mumps_pivot_order: Option<i32>,
     pub revolution: crate::analysis::RevolutionSummary,
+    /// Model (absolute path and content hash), criterion, settings and tool of the result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -160,6 +200,31 @@ pub struct SolveArgs {
     pub reference: Option<PathBuf>,
     /// Fill-reducing ordering of MUMPS.
     pub ordering: Ordering,
+    /// Replace an existing result directory `out`.
+    pub force: bool,
+    /// Allow more than [`MAX_NODES`] mesh intervals.
+    pub allow_large: bool,
+}
+
+/// Largest `--nodes` accepted without `--allow-large`.
+pub const MAX_NODES: usize = 2000;
+
+/// Rough memory of a solve per mesh interval [bytes] (Hermite–Simpson, KKT factors included;
+/// `solve --nodes 100000` was heading for about 7 GB).
+pub const BYTES_PER_NODE: f64 = 7.0e4;
+
+/// The `--nodes` limit: at least 2, at most [`MAX_NODES`] unless `allow_large`.
+pub fn check_nodes(nodes: usize, allow_large: bool) -> Result<(), String> {
+    if nodes < 2 {
+        return Err(format!("--nodes must be at least 2 (got {nodes})"));
+    }
+    if nodes > MAX_NODES && !allow_large {
+        return Err(format!(
+            "--nodes {nodes} exceeds the limit of {MAX_NODES} (a solve would need roughly {:.1} GB of memory and hours); add --allow-large to run it anyway",
+            nodes as f64 * BYTES_PER_NODE / 1e9
+        ));
+    }
+    Ok(())
 }
 
 /// Fill-reducing ordering MUMPS uses for the KKT factorisations (`mumps_pivot_order`).
@@ -247,19 +312,61 @@ pub fn default_ipopt(tol: f64, max_iter: u32) -> IpoptSettings {
     .with_int_option("mumps_permuting_scaling", 0)
 }
 
-/// Build the warm-start source from a file or directory.
+/// Largest magnitude of any value accepted in a warm start (angles, speeds, forces, moments,
+/// lengths of a pedaling revolution are far below it; 1e300 is a broken file).
+pub const GUESS_MAX_ABS: f64 = 1e6;
+
+/// Build the warm-start source from a file or directory (without a model hash check; see
+/// [`guess_from_model`]).
 pub fn guess_from(path: Option<&Path>, sys: &System) -> Result<GuessSource, String> {
+    guess_from_model(path, sys, None)
+}
+
+/// Build the warm-start source from a result directory (or its `solution.json`), validated:
+/// a directory must be complete (`summary.json` beside `solution.json`), the variables must be
+/// this model's by name and number, every value finite and below [`GUESS_MAX_ABS`] in
+/// magnitude, the revolution as long as this task's; with `model`, the result's recorded model
+/// hash must match that file's. Prints what it used (and "guess from an unconverged solve"
+/// when the source did not converge).
+pub fn guess_from_model(
+    path: Option<&Path>,
+    sys: &System,
+    model: Option<&Path>,
+) -> Result<GuessSource, String> {
     let Some(p) = path else {
         return Ok(GuessSource::Default);
     };
+    let file = SolutionFile::file_of(p);
+    let summary_path = file
+        .parent()
+        .map(|d| d.join("summary.json"))
+        .unwrap_or_else(|| PathBuf::from("summary.json"));
+    if p.is_dir() && !summary_path.is_file() {
+        return Err(format!(
+            "guess {} has no summary.json: not a complete result directory (an interrupted run?); give {} itself to use it anyway",
+            p.display(),
+            file.display()
+        ));
+    }
     let s = SolutionFile::load(p)?;
-    let layout = crate::criteria::PointLayout::new(2 * sys.n_muscles());
-    if s.variables.len() != layout.n_vars {
+    if let Some(m) = model {
+        crate::io::result_dir::check_model(&file, s.provenance.as_ref(), m)?;
+    }
+    let expected = crate::ocp::variable_names(sys);
+    if s.variables.len() != expected.len() {
         return Err(format!(
             "guess {} has {} variables per point; this model needs {}",
             p.display(),
             s.variables.len(),
-            layout.n_vars
+            expected.len()
+        ));
+    }
+    if let Some(j) = (0..expected.len()).find(|&j| s.variables[j] != expected[j]) {
+        return Err(format!(
+            "guess {}: variable {j} is `{}`, this model's is `{}` (a renamed variable, or a result of another model)",
+            file.display(),
+            s.variables[j],
+            expected[j]
         ));
     }
     if (s.period_s - sys.model.task.period()).abs() > 1e-9 {
@@ -270,6 +377,41 @@ pub fn guess_from(path: Option<&Path>, sys: &System) -> Result<GuessSource, Stri
             sys.model.task.period()
         ));
     }
+    for (k, point) in s.points.iter().enumerate() {
+        if let Some(j) = point
+            .iter()
+            .position(|v| !(v.is_finite() && v.abs() <= GUESS_MAX_ABS))
+        {
+            return Err(format!(
+                "guess {}: point {k}, variable `{}` = {:e} is not a plausible value (|value| ≤ {:e} expected)",
+                file.display(),
+                s.variables[j],
+                point[j],
+                GUESS_MAX_ABS
+            ));
+        }
+    }
+    let summary: Option<serde_json::Value> = std::fs::read_to_string(&summary_path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    match &summary {
+        None => eprintln!(
+            "note: guess {} has no readable summary.json beside it; whether its solve converged is unknown",
+            file.display()
+        ),
+        Some(v) if v["kind"] == "collocation" && v["converged"] == false => eprintln!(
+            "note: guess from an unconverged solve ({}: status {})",
+            summary_path.display(),
+            v["status"].as_str().unwrap_or("?")
+        ),
+        Some(_) => {}
+    }
+    eprintln!(
+        "guess: {} points of a {} result from {}",
+        s.points.len(),
+        s.kind,
+        file.display()
+    );
     Ok(GuessSource::Points {
         times: s.times,
         values: s.points,
@@ -287,6 +429,19 @@ pub fn write_outputs(
     kind: &str,
 ) -> Result<SolveSummary, String> {
     super::create_dir(out)?;
+    let provenance = crate::io::result_dir::Provenance::new(
+        model_path,
+        Some(&settings.criterion.name),
+        serde_json::json!({
+            "kind": kind,
+            "criterion": settings.criterion,
+            "scheme": settings.scheme.name(),
+            "intervals": settings.intervals,
+            "tol": settings.ipopt.tol,
+            "max_iter": settings.ipopt.max_iter,
+        }),
+    )?;
+    let model_abs = provenance.model_path.clone();
     let title = format!(
         "{} ({}, N = {})",
         settings.criterion.name,
@@ -315,13 +470,14 @@ pub fn write_outputs(
     let sol = SolutionFile {
         format_version: 1,
         kind: kind.into(),
-        model: model_path.display().to_string(),
+        model: model_abs.clone(),
         period_s: sys.model.task.period(),
         scheme: Some(settings.scheme.name().into()),
         intervals: Some(settings.intervals),
         variables: names,
         times,
         points,
+        provenance: Some(provenance.clone()),
     };
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)
         .map_err(|e| e.to_string())?;
@@ -339,7 +495,7 @@ pub fn write_outputs(
         format_version: crate::outputs::SUMMARY_FORMAT_VERSION,
         tool: super::tool_version(),
         kind: kind.into(),
-        model: model_path.display().to_string(),
+        model: model_abs,
         status: outcome.report.status.to_string(),
         converged: outcome.report.status.is_success(),
         criterion: settings.criterion.name.clone(),
@@ -387,11 +543,15 @@ pub fn write_outputs(
                 _ => None,
             }),
         revolution: rev,
+        provenance: Some(provenance),
     };
     crate::io::json::write_json_pretty(out.join("summary.json"), &summary)
         .map_err(|e| e.to_string())?;
     Ok(summary)
 }
+
+/// Iterations between the progress lines printed when stderr is not a terminal.
+pub const PROGRESS_EVERY: usize = 10;
 
 /// A progress display of Ipopt iterations on stderr.
 pub fn progress_bar(quiet: bool) -> Option<indicatif::ProgressBar> {
@@ -406,17 +566,20 @@ pub fn progress_bar(quiet: bool) -> Option<indicatif::ProgressBar> {
 }
 
 pub fn run(args: &SolveArgs) -> Result<i32, String> {
-    if args.nodes < 2 {
-        return Err(format!("--nodes must be at least 2 (got {})", args.nodes));
-    }
+    check_nodes(args.nodes, args.allow_large)?;
     if !(args.tol.is_finite() && args.tol > 0.0) {
         return Err(format!("--tol must be positive (got {})", args.tol));
+    }
+    if args.max_iter == 0 {
+        return Err("--max-iter must be at least 1".into());
     }
     let sys = super::load_system(&args.model)?;
     let reference =
         crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
     let criterion = criterion_from_arg(&args.criterion, args.exponent)?;
-    let guess = guess_from(args.guess.as_deref(), &sys)?;
+    let guess = guess_from_model(args.guess.as_deref(), &sys, Some(&args.model))?;
+    // The output location is checked (and a temporary sibling created) before the solve.
+    let result_dir = crate::io::result_dir::ResultDir::prepare(&args.out, args.force, "--out")?;
     let settings = SolveSettings {
         criterion,
         intervals: args.nodes,
@@ -426,9 +589,13 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
             .with_int_option("mumps_pivot_order", args.ordering.pivot_order()),
     };
     let pb = progress_bar(args.quiet);
+    // Without a terminal (batch jobs, logs) the spinner is hidden: print a plain line every
+    // PROGRESS_EVERY iterations instead.
+    let plain = !args.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
     let mut cb = |it: &IterationInfo| {
-        if let Some(pb) = &pb {
-            pb.set_message(format!(
+        let line = || {
+            format!(
                 "iteration {:>4}  objective {:.6e}  infeasibility {:.2e}  dual {:.2e}{}",
                 it.iteration,
                 it.objective,
@@ -439,7 +606,12 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
                 } else {
                     ""
                 }
-            ));
+            )
+        };
+        if plain && it.iteration % PROGRESS_EVERY == 0 {
+            eprintln!("[{:.0} s] {}", started.elapsed().as_secs_f64(), line());
+        } else if let Some(pb) = &pb {
+            pb.set_message(line());
             pb.tick();
         }
         true
@@ -449,7 +621,7 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
         pb.finish_and_clear();
     }
     let summary = write_outputs(
-        &args.out,
+        result_dir.path(),
         &sys,
         &args.model,
         &settings,
@@ -457,6 +629,7 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
         &reference,
         "collocation",
     )?;
+    result_dir.commit()?;
     print_summary(&summary);
     if !summary.converged {
         eprintln!(

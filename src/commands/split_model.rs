@@ -35,6 +35,8 @@ pub struct SplitModelArgs {
     /// Also fit the one-joint curves for the like-for-like comparison with the seed (only
     /// with `postures = grid`).
     pub curves_comparison: bool,
+    /// Replace an existing output model file and report.
+    pub force: bool,
 }
 
 /// The report path used when none is given: `models/rect10.toml` → `models/rect10.fit.md`.
@@ -43,6 +45,29 @@ pub fn default_report_path(out: &Path) -> PathBuf {
 }
 
 pub fn run(args: &SplitModelArgs) -> Result<i32, String> {
+    use crate::io::result_dir;
+    if args.starts == 0 {
+        return Err(
+            "--starts must be at least 1 (the first start is the heuristic start values)".into(),
+        );
+    }
+    let report_path = args
+        .report
+        .clone()
+        .unwrap_or_else(|| default_report_path(&args.out));
+    // The outputs are checked before the fit: never the input model, never an existing file
+    // without --force.
+    result_dir::refuse_overwrite_of_input(&args.out, &args.model, "--out")?;
+    result_dir::refuse_overwrite_of_input(&report_path, &args.model, "the report")?;
+    if result_dir::canonical_target(&report_path) == result_dir::canonical_target(&args.out) {
+        return Err(format!(
+            "the report {} and the model --out {} are the same file",
+            report_path.display(),
+            args.out.display()
+        ));
+    }
+    result_dir::check_output_file(&args.out, args.force, "--out")?;
+    result_dir::check_output_file(&report_path, args.force, "the report")?;
     let text = std::fs::read_to_string(&args.model)
         .map_err(|e| format!("cannot read model file {}: {e}", args.model.display()))?;
     let origin = args.model.display().to_string();
@@ -79,17 +104,26 @@ pub fn run(args: &SplitModelArgs) -> Result<i32, String> {
     if let Some(r) = args.fibre_range {
         options.fibre_length_range = r;
     }
+    let started = std::time::Instant::now();
+    let stage = |what: &str| {
+        eprintln!(
+            "[{:.0} s] split-model: {what}",
+            started.elapsed().as_secs_f64()
+        )
+    };
+    stage(&format!(
+        "fitting the split of {} ({} postures, {} starts)",
+        args.muscle,
+        args.postures.name(),
+        options.starts
+    ));
     let outcome =
         split_model(&standard, &text, &origin, &command, &options).map_err(|e| e.to_string())?;
-
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        super::create_dir(dir)?;
-    }
-    std::fs::write(&args.out, &outcome.model_text)
-        .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
-    // The file as written must load, validate and be the model the report describes.
-    let reloaded =
-        Model::load(&args.out).map_err(|e| format!("the written model does not load: {e}"))?;
+    stage(&format!("fit done: status {}", outcome.status.ipopt_name()));
+    // The file as written must load, validate and be the model the report describes: checked
+    // on the text before anything is written.
+    let reloaded = Model::from_toml_str(&outcome.model_text, &args.out.display().to_string())
+        .map_err(|e| format!("the fitted model does not load: {e}"))?;
     if reloaded.file != outcome.model.file {
         return Err(format!(
             "internal error: {} does not read back as the model that was fitted",
@@ -101,6 +135,9 @@ pub fn run(args: &SplitModelArgs) -> Result<i32, String> {
     let check = super::check_model::summary(&sys, &reference);
     let mut report = render_report(&outcome, &command, None);
     if args.curves_comparison && args.postures == PostureSet::Grid {
+        stage(
+            "second fit, to the one-joint curves (for the comparison with the seed; --no-curves-comparison skips it)",
+        );
         let mut curve_options = options.clone();
         curve_options.postures = PostureSet::Curves;
         let curves = split_model(&standard, &text, &origin, &command, &curve_options)
@@ -116,15 +153,14 @@ pub fn run(args: &SplitModelArgs) -> Result<i32, String> {
     report.push_str(&format!(
         "\n## `pedalopt check-model` on the new file\n\n```\n{check}```\n"
     ));
-    let report_path = args
-        .report
-        .clone()
-        .unwrap_or_else(|| default_report_path(&args.out));
-    std::fs::write(&report_path, &report)
-        .map_err(|e| format!("cannot write {}: {e}", report_path.display()))?;
-    print!("{report}");
+    result_dir::write_file_atomic(&args.out, outcome.model_text.as_bytes())?;
+    result_dir::write_file_atomic(&report_path, report.as_bytes())?;
+    stage("done");
     println!(
-        "\nmodel written to {}, report to {}",
+        "{}: fit status {}, objective {:.6} N² m²; model written to {}, report to {}",
+        args.muscle,
+        outcome.status.ipopt_name(),
+        outcome.objective,
         args.out.display(),
         report_path.display()
     );

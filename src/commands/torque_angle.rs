@@ -33,14 +33,22 @@ pub struct TorqueAngleSummary {
     pub grid_step_deg: f64,
     pub postures: usize,
     pub peaks: Vec<Peak>,
+    pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
-pub fn run(model: &Path, out: &Path, step_deg: f64) -> Result<i32, String> {
+pub fn run(model: &Path, out: &Path, step_deg: f64, force: bool) -> Result<i32, String> {
     if !(step_deg.is_finite() && step_deg >= 1.0) {
         return Err(format!("--step must be at least 1 degree (got {step_deg})"));
     }
     let sys = super::load_system(model)?;
-    super::create_dir(out)?;
+    let result_dir = crate::io::result_dir::ResultDir::prepare(out, force, "--out")?;
+    let provenance = crate::io::result_dir::Provenance::new(
+        model,
+        None,
+        serde_json::json!({ "kind": "torque-angle", "grid_step_deg": step_deg }),
+    )?;
+    let target = out;
+    let out = result_dir.path();
     let grid = StrengthGrid::compute(&sys, step_deg);
     // Grid CSV.
     let mut table = Table::new();
@@ -140,13 +148,16 @@ pub fn run(model: &Path, out: &Path, step_deg: f64) -> Result<i32, String> {
     let summary = TorqueAngleSummary {
         format_version: 1,
         tool: super::tool_version(),
-        model: model.display().to_string(),
+        model: provenance.model_path.clone(),
         grid_step_deg: step_deg,
         postures: grid.len(),
         peaks: list,
+        provenance: Some(provenance),
     };
     crate::io::json::write_json_pretty(out.join("summary.json"), &summary)
         .map_err(|e| e.to_string())?;
+    result_dir.commit()?;
+    let out = target;
     println!(
         "isometric strength at full activation over {} postures ({}° grid):",
         grid.len(),

@@ -23,6 +23,14 @@ pub struct VerifyReport {
     pub pedal_angle_max_deg: f64,
     pub activation_rms: f64,
     pub activation_max: f64,
+    /// The model re-simulated on: absolute path and content hash.
+    #[serde(default)]
+    pub model: Option<String>,
+    #[serde(default)]
+    pub model_hash: Option<String>,
+    /// Content hash of the solution file verified.
+    #[serde(default)]
+    pub solution_hash: Option<String>,
     /// Crank angle reached after one revolution minus 360°.
     pub final_crank_angle_error_deg: f64,
     pub integrator_steps: usize,
@@ -127,6 +135,9 @@ pub fn verify(
         format_version: 1,
         tool: super::tool_version(),
         solution: String::new(),
+        model: None,
+        model_hash: None,
+        solution_hash: None,
         scheme: sol.scheme.clone(),
         intervals: sol.intervals,
         points: sol.times.len(),
@@ -143,25 +154,45 @@ pub fn verify(
 }
 
 pub fn run(dir: &Path, model_override: Option<&Path>) -> Result<i32, String> {
+    use crate::io::result_dir;
+    let file = SolutionFile::file_of(dir);
+    if dir.is_dir() && !dir.join("summary.json").is_file() {
+        return Err(format!(
+            "{} has no summary.json: not a complete result directory (an interrupted run?); give {} itself to verify it anyway",
+            dir.display(),
+            file.display()
+        ));
+    }
     let sol = SolutionFile::load(dir)?;
-    let model_path = model_override
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| Path::new(&sol.model).to_path_buf());
+    let model_path = match model_override {
+        Some(m) => m.to_path_buf(),
+        None => result_dir::recorded_model(&file, sol.provenance.as_ref(), &sol.model)?,
+    };
+    result_dir::check_model(&file, sol.provenance.as_ref(), &model_path)?;
     let sys = super::load_system(&model_path)?;
     let mut rep = verify(&sys, &sol, 1e-8)?;
     rep.solution = dir.display().to_string();
+    rep.model = Some(result_dir::absolute(&model_path).display().to_string());
+    rep.model_hash = Some(result_dir::hash_file(&model_path)?);
+    rep.solution_hash = Some(result_dir::hash_file(&file)?);
     let out = if dir.is_dir() {
         dir.join("verify.json")
     } else {
         dir.with_extension("verify.json")
     };
-    crate::io::json::write_json_pretty(&out, &rep).map_err(|e| e.to_string())?;
+    let text = crate::io::json::to_json_pretty(&rep).map_err(|e| e.to_string())?;
+    result_dir::write_file_atomic(&out, text.as_bytes())?;
     println!(
         "re-simulation of {} ({} points, {} N = {}):",
         dir.display(),
         rep.points,
         rep.scheme.as_deref().unwrap_or("?"),
         rep.intervals.map(|n| n.to_string()).unwrap_or("?".into())
+    );
+    println!(
+        "  on model {} ({})",
+        rep.model.as_deref().unwrap_or("?"),
+        rep.model_hash.as_deref().unwrap_or("?")
     );
     println!(
         "  crank angle   RMS {:.4} deg, max {:.4} deg (after one revolution {:+.4} deg)",

@@ -10,6 +10,7 @@
 pub mod csv;
 pub mod json;
 pub mod plot;
+pub mod result_dir;
 
 use std::path::{Path, PathBuf};
 

@@ -165,6 +165,25 @@ pub struct NamedBlock {
     pub magnitude: f64,
 }
 
+/// Ratio by which an excitation's period may differ from the model's revolution time (a
+/// period of 1e-9 s would make the integrator stop at a block edge every nanosecond).
+pub const PERIOD_RATIO_LIMIT: f64 = 10.0;
+
+/// Refuse an excitation period more than [`PERIOD_RATIO_LIMIT`] times shorter or longer than
+/// the revolution time `revolution` of the model's task.
+pub fn check_period(period: f64, revolution: f64) -> Result<(), String> {
+    let (lo, hi) = (
+        revolution / PERIOD_RATIO_LIMIT,
+        revolution * PERIOD_RATIO_LIMIT,
+    );
+    if !(period >= lo && period <= hi) {
+        return Err(format!(
+            "`period_s` = {period} s is not a pedaling period: it must lie within a factor {PERIOD_RATIO_LIMIT} of the task's revolution time {revolution} s, in [{lo}, {hi}] s"
+        ));
+    }
+    Ok(())
+}
+
 /// Build block excitations for the model's muscles from a block file, checking every muscle is
 /// given exactly once, angles lie in [0, 360] and magnitudes in [0, 1].
 pub fn blocks_from_file(
@@ -191,6 +210,7 @@ pub fn blocks_from_file(
             "`period_s` must be a positive number (got {period})"
         ));
     }
+    check_period(period, default_period)?;
     for nb in &file.muscles {
         for (field, v, lo, hi) in [
             ("onset_deg", nb.onset_deg, 0.0, 360.0),

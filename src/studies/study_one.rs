@@ -14,6 +14,8 @@ pub struct StudyOneOptions {
     pub model: PathBuf,
     pub out: PathBuf,
     pub nodes: usize,
+    /// Replace an existing study directory `out`.
+    pub force: bool,
     /// Annealing evaluations per run of the multi-start protocol (0 skips the cross-check).
     pub anneal_evaluations: u64,
     pub seed: u64,
@@ -80,7 +82,10 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
     let sys = crate::commands::load_system(&o.model)?;
     let reference = super::reference_moments::reference_with_moments(&sys)?;
-    crate::commands::create_dir(&o.out)?;
+    // The study directory is complete or absent: written into a temporary sibling, renamed
+    // into place at the end; an existing one is replaced only with --force.
+    let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
+    let work = result_dir.path().to_path_buf();
     let mut criteria: Vec<CriterionConfig> = vec![CriterionConfig::preset("TRACKING", None)?];
     for name in ["STRESS", "ACT"] {
         for p in [2.0, 3.0, 10.0] {
@@ -94,7 +99,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     for c in criteria {
         let label = c.name.clone();
         eprintln!("study one: solving {label} (N = {})", o.nodes);
-        let dir = o.out.join(&label);
+        let dir = work.join(&label);
         runs.push(run_solve(
             &sys, &o.model, c, o.nodes, &reference, &dir, &label,
         )?);
@@ -106,7 +111,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             "study one: annealing cross-check for ACT10 ({} evaluations per run)",
             o.anneal_evaluations
         );
-        let dir = o.out.join("anneal_ACT10");
+        let dir = work.join("anneal_ACT10");
         let args = crate::commands::anneal::AnnealArgs {
             model: o.model.clone(),
             criterion: "ACT".into(),
@@ -120,6 +125,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             reference: None,
             threads: None,
             quiet: true,
+            force: false,
         };
         let code = crate::commands::anneal::run(&args)?;
         let s: serde_json::Value =
@@ -158,10 +164,11 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             criterion: Some("ACT".into()),
             exponent: None,
             model: Some(o.model.clone()),
-            out: Some(o.out.join("compare.md")),
+            out: Some(work.join("compare.md")),
             refine: false,
             nodes: o.nodes,
             reference: None,
+            force: false,
         };
         if let Err(e) = crate::commands::compare::run(&cargs) {
             let _ = writeln!(anneal_note, "(compare failed: {e})");
@@ -170,13 +177,13 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     // Report.
     let names: Vec<String> = sys.model.muscles.iter().map(|m| m.name.clone()).collect();
     timing_chart(
-        &o.out.join("excitation_timing.svg"),
+        &work.join("excitation_timing.svg"),
         "Study One: activation on/off (right leg) per criterion",
         &names,
         &runs,
     )?;
     activation_chart(
-        &o.out.join("activations.svg"),
+        &work.join("activations.svg"),
         "Study One: right-leg activations per criterion",
         &names,
         &runs,
@@ -302,7 +309,8 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
         md,
         "- The seed optimised block excitations by simulated annealing; collocation optimises continuous excitations, which can reach lower criterion values."
     );
-    std::fs::write(o.out.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    std::fs::write(work.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    result_dir.commit()?;
     println!(
         "study one finished in {:.0} s; report {}",
         start.elapsed().as_secs_f64(),

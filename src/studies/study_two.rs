@@ -13,6 +13,8 @@ pub struct StudyTwoOptions {
     pub models: Vec<(String, PathBuf)>,
     pub out: PathBuf,
     pub nodes: usize,
+    /// Replace an existing study directory `out`.
+    pub force: bool,
 }
 
 /// The seed's Study Two values (SPEC §8): metabolic cost difference from the standard model
@@ -53,7 +55,10 @@ fn read_series(dir: &Path, column: &str) -> Result<(Vec<f64>, Vec<f64>), String>
 
 pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
-    crate::commands::create_dir(&o.out)?;
+    // The study directory is complete or absent: written into a temporary sibling, renamed
+    // into place at the end; an existing one is replaced only with --force.
+    let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
+    let work = result_dir.path().to_path_buf();
     let mut runs: Vec<StudyRun> = Vec::new();
     let mut muscle_lists: Vec<Vec<String>> = Vec::new();
     for (label, path) in &o.models {
@@ -67,7 +72,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
             CriterionConfig::preset("ACT", Some(10.0))?,
             o.nodes,
             &reference,
-            &o.out.join(label),
+            &work.join(label),
             label,
         )?);
     }
@@ -352,7 +357,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         }
         fig = fig.with_panel(p);
     }
-    write_svg(o.out.join("kinematics_kinetics.svg"), &fig).map_err(|e| e.to_string())?;
+    write_svg(work.join("kinematics_kinetics.svg"), &fig).map_err(|e| e.to_string())?;
     // Pedal-force vectors along the pedal path (every 30°).
     let mut fig =
         Figure::new("Study Two: right pedal force vectors (foot on pedal) around the crank circle")
@@ -383,7 +388,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         p = p.with_series(Series::new("force (400 N = 0.25 m)", vx, vy).with_colour(k));
         fig = fig.with_panel(p);
     }
-    write_svg(o.out.join("pedal_force_vectors.svg"), &fig).map_err(|e| e.to_string())?;
+    write_svg(work.join("pedal_force_vectors.svg"), &fig).map_err(|e| e.to_string())?;
     let _ = writeln!(
         md,
         "\nFigures: `kinematics_kinetics.svg` (joint angles, net joint moments, pedal angle, crank torque and tangential force of the four models), `pedal_force_vectors.svg`; each model's full outputs in its folder.\n"
@@ -458,7 +463,8 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         md,
         "- The seed optimised block excitations by simulated annealing; these are collocation optima of the same criterion with continuous excitations."
     );
-    std::fs::write(o.out.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    std::fs::write(work.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    result_dir.commit()?;
     println!(
         "study two finished in {:.0} s; report {}",
         start.elapsed().as_secs_f64(),
