@@ -71,6 +71,7 @@ fn solve_act(sys: &System, intervals: usize) -> (pedalopt::solve::SolveOutcome, 
         points: (0..t.n_points)
             .map(|p| out.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
             .collect(),
+        provenance: None,
     };
     (out, sol)
 }

@@ -235,7 +235,7 @@ pub fn anneal(
     let objective = |x: &[f64]| {
         let v = problem.objective(x);
         let k = count.fetch_add(1, Ordering::Relaxed) + 1;
-        if plain && k % PROGRESS_EVERY == 0 {
+        if plain && k.is_multiple_of(PROGRESS_EVERY) {
             let b = best.lock().unwrap_or_else(|e| e.into_inner());
             eprintln!(
                 "[{:.0} s] evaluations {k} (this session), best J {:.5}",

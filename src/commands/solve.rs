@@ -125,7 +125,9 @@ impl SolutionFile {
             ));
         }
         if s.times[0] < 0.0
-            || s.times.windows(2).any(|w| !(w[1] > w[0]))
+            || s.times
+                .windows(2)
+                .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
             || !s.times.iter().all(|t| t.is_finite() && *t < s.period_s)
         {
             return Err(format!(
@@ -608,7 +610,7 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
                 }
             )
         };
-        if plain && it.iteration % PROGRESS_EVERY == 0 {
+        if plain && it.iteration.is_multiple_of(PROGRESS_EVERY) {
             eprintln!("[{:.0} s] {}", started.elapsed().as_secs_f64(), line());
         } else if let Some(pb) = &pb {
             pb.set_message(line());
