@@ -526,6 +526,10 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
     }
     let settings = problem.config.anneal.clone();
     settings.validate().map_err(|e| e.to_string())?;
+    problem.config.validate()?;
+    if let Some(note) = crate::shooting::config::temperature_note(settings.temperature_reduction) {
+        eprintln!("{note}");
+    }
     let starts = initial_guesses(&problem, args.start.as_deref(), args.seed)?;
     let resume = args
         .resume

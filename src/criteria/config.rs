@@ -110,6 +110,20 @@ fn passive() -> TermConfig {
     }
 }
 
+/// Largest exponent of the activation and stress terms. Beyond it the terms underflow at
+/// small activations (0.01^100 = 1e-200, 0.3^1000 = 0): the criterion becomes 0 with zero
+/// derivatives almost everywhere and a solve "succeeds" without optimising anything.
+pub const MAX_EXPONENT: f64 = 100.0;
+
+fn check_exponent_cap(field: &str, e: f64) -> Result<(), String> {
+    if e > MAX_EXPONENT {
+        return Err(format!(
+            "{field} = {e} exceeds {MAX_EXPONENT}: activations and stresses below 1 raised to it underflow to 0, so the criterion and its derivatives vanish (the seed uses 2, 3 and 10)"
+        ));
+    }
+    Ok(())
+}
+
 impl CriterionConfig {
     /// A preset by name (case-insensitive; `SMOOTH_ENERGY` and `SMOOTH-ENERGY` both work), with
     /// an optional exponent for STRESS and ACT (default 10, seed Ch. 6).
@@ -130,6 +144,7 @@ impl CriterionConfig {
         if !(p.is_finite() && p >= 1.0) {
             return Err(format!("exponent must be ≥ 1 (got {p})"));
         }
+        check_exponent_cap("--exponent", p)?;
         let norm = 1.0 / (18.0 * 0.3f64.powf(p));
         let terms = match upper.as_str() {
             "TRACKING" => vec![
@@ -181,14 +196,24 @@ impl CriterionConfig {
     pub fn load(path: &std::path::Path) -> Result<CriterionConfig, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read criterion file {}: {e}", path.display()))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parse and check a criterion file's text; `origin` names it in errors. The terms are
+    /// checked as [`CriterionConfig::build`] does (except the tracked channels, which need the
+    /// reference data), so that a bad term is reported before any work.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<CriterionConfig, String> {
         let c: CriterionConfig =
-            toml::from_str(&text).map_err(|e| format!("criterion file {}: {e}", path.display()))?;
+            toml::from_str(text).map_err(|e| format!("criterion file {origin}: {e}"))?;
         if c.format_version != 1 {
             return Err(format!(
-                "criterion file {}: format_version {} not supported (expected 1)",
-                path.display(),
+                "criterion file {origin}: format_version {} not supported (expected 1)",
                 c.format_version
             ));
+        }
+        if !c.needs_reference() {
+            c.build(None)
+                .map_err(|e| format!("criterion file {origin}: {e}"))?;
         }
         Ok(c)
     }
@@ -220,8 +245,16 @@ impl CriterionConfig {
                 if !(e.is_finite() && e >= 1.0) {
                     return Err(format!("{} must be ≥ 1 (got {e})", field("exponent")));
                 }
+                check_exponent_cap(&field("exponent"), e)?;
                 Ok(e)
             };
+            if t.exponent.is_some() && !matches!(t.kind.as_str(), "activation" | "stress") {
+                return Err(format!(
+                    "{} is set, but kind {:?} has no exponent (only activation and stress do)",
+                    field("exponent"),
+                    t.kind
+                ));
+            }
             let built: Box<dyn Criterion> = match t.kind.as_str() {
                 "activation" => Box::new(Activation {
                     exponent: exponent()?,

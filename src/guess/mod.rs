@@ -179,6 +179,25 @@ pub fn static_optimisation(
         fp[m] =
             mp.max_force * quadratic_elastic((l_norm - mp.parallel_slack) / mp.parallel_strain).0;
     }
+    // Inputs the QP cannot use, by muscle (a broken path polynomial or muscle parameters).
+    let bad: Vec<String> = (0..n)
+        .filter(|&m| {
+            !(fa[m].is_finite()
+                && fp[m].is_finite()
+                && paths[m].moment_arm.iter().all(|r| r.is_finite()))
+        })
+        .map(|m| sys.model.muscles[m].name.clone())
+        .collect();
+    if !bad.is_empty() || !tau.iter().chain(&passive).all(|v| v.is_finite()) {
+        return Err(format!(
+            "static optimisation inputs not finite (muscles: {}; joint moments τ = {tau:?}, passive {passive:?})",
+            if bad.is_empty() {
+                "all finite".to_string()
+            } else {
+                bad.join(", ")
+            }
+        ));
+    }
     let nx = n + 3;
     // Equality rows (3): Σ r F_a a + s = τ − M_pass − Σ r F_p.
     let mut dense_a = vec![vec![0.0; nx]; 3 + 2 * n];
@@ -225,7 +244,12 @@ pub fn static_optimisation(
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        s => return Err(format!("static optimisation QP did not solve: {s:?}")),
+        s => {
+            return Err(format!(
+                "static optimisation QP did not solve: {s:?} (hip, knee, ankle moments to meet after passive and muscle-passive parts: {:.1}, {:.1}, {:.1} N m)",
+                b[0], b[1], b[2]
+            ));
+        }
     }
     let x = &solver.solution.x;
     let acts = (0..n)
@@ -250,7 +274,7 @@ pub fn default_guess(
     let mut points = Vec::with_capacity(times.len());
     let mut worst_reserve: f64 = 0.0;
     let profile = FootProfile::from_reference(reference);
-    for &t in times {
+    for (p, &t) in times.iter().enumerate() {
         let mut gp = reference_point(sys, reference, &profile, t, scale)?;
         let mut acts = vec![0.0; nt];
         for leg in Leg::BOTH {
@@ -262,7 +286,15 @@ pub fn default_guess(
                 &beta,
                 &dbeta,
                 &[gp.tau[3 * l], gp.tau[3 * l + 1], gp.tau[3 * l + 2]],
-            )?;
+            )
+            .map_err(|e| {
+                format!(
+                    "default guess, point {p} (t = {t:.4} s), {leg:?} leg at hip {:.0}°, knee {:.0}°, ankle {:.0}°: {e}",
+                    beta[0].to_degrees(),
+                    beta[1].to_degrees(),
+                    beta[2].to_degrees()
+                )
+            })?;
             worst_reserve = worst_reserve.max(reserve);
             acts[l * n..(l + 1) * n].copy_from_slice(&a);
         }

@@ -311,6 +311,22 @@ impl Model {
             path: origin.to_string(),
             message: e.to_string(),
         })?;
+        // Fixed-size arrays (`spindle = [x, y]`, ranges `[lo, hi]`) take as many values as
+        // they hold and would drop the rest silently: compare the text's arrays with the
+        // parsed file's.
+        if let (Ok(given), Ok(parsed)) = (
+            toml::from_str::<toml::Value>(text),
+            toml::Value::try_from(&file),
+        ) {
+            let mut problems = Vec::new();
+            extra_array_values(&given, &parsed, String::new(), &mut problems);
+            if !problems.is_empty() {
+                return Err(ModelError::Invalid {
+                    path: origin.to_string(),
+                    problems,
+                });
+            }
+        }
         Self::from_file(file, origin)
     }
 
@@ -333,6 +349,47 @@ impl Model {
     /// Serialise the model file back to TOML (used by `split-model`).
     pub fn to_toml_string(&self) -> String {
         toml::to_string_pretty(&self.file).expect("model file serialises")
+    }
+}
+
+/// Arrays of `given` (the file's text) longer than the same arrays of `parsed` (what was
+/// read from it), as field problems.
+fn extra_array_values(
+    given: &toml::Value,
+    parsed: &toml::Value,
+    path: String,
+    out: &mut Vec<crate::error::FieldProblem>,
+) {
+    match (given, parsed) {
+        (toml::Value::Table(g), toml::Value::Table(p)) => {
+            for (k, gv) in g {
+                if let Some(pv) = p.get(k) {
+                    let sub = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    extra_array_values(gv, pv, sub, out);
+                }
+            }
+        }
+        (toml::Value::Array(g), toml::Value::Array(p)) => {
+            if g.len() > p.len() {
+                out.push(crate::error::FieldProblem {
+                    field: path,
+                    message: format!(
+                        "has {} values; it takes {} (the rest would be ignored)",
+                        g.len(),
+                        p.len()
+                    ),
+                });
+            } else {
+                for (i, (gv, pv)) in g.iter().zip(p).enumerate() {
+                    extra_array_values(gv, pv, format!("{path}[{i}]"), out);
+                }
+            }
+        }
+        _ => {}
     }
 }
 

@@ -301,6 +301,9 @@ pub(super) fn validate(file: &ModelFile, origin: &str) -> Result<(), ModelError>
         check_reach(&mut c, file);
     }
     if c.problems.is_empty() {
+        check_paths(&mut c, file);
+    }
+    if c.problems.is_empty() {
         Ok(())
     } else {
         Err(ModelError::Invalid {
@@ -374,6 +377,102 @@ fn check_muscle_shared(c: &mut Checker, base: &str, m: &MusclePropertiesSection)
         1e-4,
         0.2,
     );
+}
+
+/// Largest plausible moment arm of a leg muscle about a joint [m] (the largest in the leg are
+/// 5–7 cm).
+pub const MAX_MOMENT_ARM: f64 = 0.15;
+/// A moment arm may change sign over the fitted range (the shipped fits of PSOA at the hip,
+/// HAMS and BFSH at the knee do, by up to 3.6 cm near the range ends), but not by more than
+/// this much [m] each way: a muscle that is a strong flexor and a strong extensor of the same
+/// joint is a broken polynomial.
+pub const MOMENT_ARM_SIGN_TOLERANCE: f64 = 0.05;
+
+/// Every path polynomial over the fitted ranges (`path_fit`, 61 angles per joint): the MTU
+/// length positive and below 2 m, each moment arm `−∂L/∂θ` at most [`MAX_MOMENT_ARM`] in size
+/// and not both above [`MOMENT_ARM_SIGN_TOLERANCE`] in one direction and below its negative.
+fn check_paths(c: &mut Checker, file: &ModelFile) {
+    let pf = &file.path_fit;
+    let ranges = [
+        pf.hip_flexion_deg,
+        pf.knee_flexion_deg,
+        pf.ankle_dorsiflexion_deg,
+    ];
+    for mu in &file.muscles {
+        let Some(path) = &mu.path else { continue };
+        let label = format!("muscle[{}].path", mu.name);
+        let mut min_length = path.a0;
+        let mut max_length = path.a0;
+        for (j, (jn, coeffs)) in [
+            ("hip", &path.hip),
+            ("knee", &path.knee),
+            ("ankle", &path.ankle),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let Some(cs) = coeffs else { continue };
+            let (lo, hi) = (ranges[j][0].to_radians(), ranges[j][1].to_radians());
+            let (mut pmin, mut pmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            let (mut rmin, mut rmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            let (mut rmin_at, mut rmax_at) = (0.0, 0.0);
+            for i in 0..=60 {
+                let th = lo + (hi - lo) * i as f64 / 60.0;
+                let (mut p, mut dp, mut pow) = (0.0, 0.0, 1.0);
+                for (k, ck) in cs.iter().enumerate() {
+                    dp += (k + 1) as f64 * ck * pow;
+                    pow *= th;
+                    p += ck * pow;
+                }
+                let r = -dp;
+                pmin = pmin.min(p);
+                pmax = pmax.max(p);
+                if r < rmin {
+                    (rmin, rmin_at) = (r, th.to_degrees());
+                }
+                if r > rmax {
+                    (rmax, rmax_at) = (r, th.to_degrees());
+                }
+            }
+            min_length += pmin;
+            max_length += pmax;
+            let worst = if rmax.abs() > rmin.abs() {
+                (rmax, rmax_at)
+            } else {
+                (rmin, rmin_at)
+            };
+            if worst.0.abs() > MAX_MOMENT_ARM {
+                c.fail(
+                    format!("{label}.{jn}"),
+                    format!(
+                        "gives a {jn} moment arm of {:.3} m at {jn} {:.0}°, beyond the plausible {MAX_MOMENT_ARM} m",
+                        worst.0, worst.1
+                    ),
+                );
+            } else if rmin < -MOMENT_ARM_SIGN_TOLERANCE && rmax > MOMENT_ARM_SIGN_TOLERANCE {
+                c.fail(
+                    format!("{label}.{jn}"),
+                    format!(
+                        "gives a {jn} moment arm that changes sign over the fitted range ({:+.3} m at {:.0}°, {:+.3} m at {:.0}°)",
+                        rmin, rmin_at, rmax, rmax_at
+                    ),
+                );
+            }
+        }
+        if min_length.is_nan() || min_length <= 0.0 {
+            c.fail(
+                label.clone(),
+                format!(
+                    "gives an MTU length down to {min_length:.3} m over the fitted range (must stay positive)"
+                ),
+            );
+        } else if max_length > 2.0 {
+            c.fail(
+                label,
+                format!("gives an MTU length up to {max_length:.3} m over the fitted range (more than 2 m)"),
+            );
+        }
+    }
 }
 
 /// The leg must be able to reach the pedal: for every crank angle some foot orientation puts

@@ -198,6 +198,25 @@ fn anneal_over_defaults<'de, D: Deserializer<'de>>(d: D) -> Result<AnnealSetting
     serde_json::from_value(serde_json::Value::Object(base)).map_err(D::Error::custom)
 }
 
+/// Largest `shooting.revolutions` (simulated at every evaluation).
+pub const MAX_REVOLUTIONS: usize = 50;
+/// Largest `shooting.samples_per_revolution`.
+pub const MAX_SAMPLES_PER_REVOLUTION: usize = 10_000;
+/// Largest `shooting.anneal.temperature_reduction`. Values ≥ 1 (a rising temperature) make
+/// sense only for Goffe's temperature-finding trial runs (see
+/// [`crate::annealing::AnnealSettings::temperature_reduction`]); `anneal` prints a note for
+/// them, and the run ends only on its budget.
+pub const MAX_TEMPERATURE_REDUCTION: f64 = 2.0;
+
+/// A note for a temperature reduction that does not reduce (≥ 1), else `None`.
+pub fn temperature_note(rt: f64) -> Option<String> {
+    (rt >= 1.0).then(|| {
+        format!(
+            "note: shooting.anneal.temperature_reduction = {rt} ≥ 1: the temperature does not fall; this is a temperature-finding trial run (Goffe), which ends only on its budget, not an optimisation"
+        )
+    })
+}
+
 /// A shooting config file: `format_version` and the `[shooting]` table.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -233,8 +252,26 @@ impl ShootingConfig {
         if self.revolutions == 0 {
             return Err("shooting.revolutions must be at least 1".into());
         }
+        if self.revolutions > MAX_REVOLUTIONS {
+            return Err(format!(
+                "shooting.revolutions = {} exceeds {MAX_REVOLUTIONS} (every evaluation simulates them all)",
+                self.revolutions
+            ));
+        }
         if self.samples_per_revolution < 4 {
             return Err("shooting.samples_per_revolution must be at least 4".into());
+        }
+        if self.samples_per_revolution > MAX_SAMPLES_PER_REVOLUTION {
+            return Err(format!(
+                "shooting.samples_per_revolution = {} exceeds {MAX_SAMPLES_PER_REVOLUTION}",
+                self.samples_per_revolution
+            ));
+        }
+        let rt = self.anneal.temperature_reduction;
+        if rt.is_finite() && rt > MAX_TEMPERATURE_REDUCTION {
+            return Err(format!(
+                "shooting.anneal.temperature_reduction = {rt} exceeds {MAX_TEMPERATURE_REDUCTION}: the temperature must fall (values in (0, 1), default 0.85); values in [1, {MAX_TEMPERATURE_REDUCTION}] are accepted only for temperature-finding trial runs, with a printed note"
+            ));
         }
         if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
             return Err(format!(
