@@ -293,6 +293,20 @@ fn default_sigpipe() {
 fn main() {
     #[cfg(unix)]
     default_sigpipe();
+    // A panic is a bug: report it as one line (exit code 101), without a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("error: internal error (a bug in pedalopt, please report it): {msg}{at}");
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CheckModel { model } => commands::check_model::run(&model),
