@@ -133,6 +133,8 @@ fn result_dir_is_complete_or_absent() {
     );
     write(false).unwrap();
     assert!(target.join("summary.json").is_file() && target.join("solution.json").is_file());
+    let count = || std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(count(), 1, "only the target");
     // A failed replacement keeps the earlier complete result as it was.
     std::fs::write(target.join("marker"), "1").unwrap();
     assert!(write(true).is_err());
@@ -140,6 +142,14 @@ fn result_dir_is_complete_or_absent() {
     // Without permission to replace, an existing result is refused before anything is created.
     let e = ResultDir::prepare(&target, false, "--out").unwrap_err();
     assert!(e.contains("exists"), "{e}");
+    // A directory that is not a result is never deleted, even with --force.
+    let other = dir.join("models");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("standard.toml"), "keep").unwrap();
+    let e = ResultDir::prepare(&other, true, "--out").unwrap_err();
+    assert!(e.contains("not a pedalopt result directory"), "{e}");
+    assert!(other.join("standard.toml").is_file());
+    assert!(ResultDir::prepare(Path::new("."), true, "--out").is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -200,6 +200,18 @@ fn sibling(path: &Path, tag: &str) -> PathBuf {
     path.with_file_name(format!("{name}.{tag}-{}", std::process::id()))
 }
 
+/// Files of which one marks a directory as a pedalopt result (`summary.json` of solve,
+/// simulate, anneal, torque-angle; `report.md` of the studies; `reference_channels.csv` of
+/// reference).
+pub const RESULT_MARKERS: [&str; 3] = ["summary.json", "report.md", "reference_channels.csv"];
+
+/// Whether `dir` is a pedalopt result directory (or empty): only such a directory is replaced
+/// by `--force`, so that a mistyped `--out models --force` cannot delete other files.
+pub fn is_result_dir(dir: &Path) -> bool {
+    RESULT_MARKERS.iter().any(|m| dir.join(m).is_file())
+        || std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none())
+}
+
 /// A result directory being written: see the module documentation.
 #[derive(Debug)]
 pub struct ResultDir {
@@ -215,8 +227,11 @@ impl ResultDir {
     /// command-line option (for messages); `replace` allows replacing an existing `target`
     /// (`--force`, or `--resume` of the run stored there).
     pub fn prepare(target: &Path, replace: bool, option: &str) -> Result<ResultDir, String> {
-        if target.as_os_str().is_empty() {
-            return Err(format!("{option} is empty"));
+        if target.as_os_str().is_empty() || target.file_name().is_none() {
+            return Err(format!(
+                "{option} {:?} does not name a directory to create (give e.g. out/run1)",
+                target.display().to_string()
+            ));
         }
         if target.exists() {
             if !target.is_dir() {
@@ -229,6 +244,13 @@ impl ResultDir {
                 return Err(format!(
                     "{option} {} exists; refusing to replace an earlier result (add --force to replace it, or choose another directory)",
                     target.display()
+                ));
+            }
+            if !is_result_dir(target) {
+                return Err(format!(
+                    "{option} {} exists and is not a pedalopt result directory (none of {} in it); refusing to delete it, even with --force",
+                    target.display(),
+                    RESULT_MARKERS.join(", ")
                 ));
             }
         }
