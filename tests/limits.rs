@@ -50,6 +50,10 @@ fn run_size_limits_with_overrides() {
     assert!(e.contains("--nodes") && e.contains("--allow-large"));
     assert!(check_nodes(100_000, true).is_ok() && check_nodes(100, false).is_ok());
     assert!(check_nodes(1, true).is_err());
+    // Studies and compare --refine have no override.
+    let e = pedalopt::commands::solve::check_nodes_capped(100_000).unwrap_err();
+    assert!(e.contains("solve --allow-large"), "{e}");
+    assert!(pedalopt::commands::solve::check_nodes_capped(50).is_ok());
     // Through the binary: exit 2 at once, nothing written.
     let dir = temp_dir("size");
     let out = dir.join("r");

@@ -500,8 +500,11 @@ pub fn initial_guesses(
 
 pub fn run(args: &AnnealArgs) -> Result<i32, String> {
     if let Some(t) = args.threads {
+        if t == 0 {
+            return Err("--threads must be at least 1 (omit it to use all cores)".into());
+        }
         rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
+            .num_threads(t)
             .build_global()
             .map_err(|e| format!("--threads: {e}"))?;
     }

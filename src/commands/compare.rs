@@ -481,7 +481,7 @@ pub struct RefineReport {
 
 pub fn run(args: &CompareArgs) -> Result<i32, String> {
     if args.refine {
-        super::solve::check_nodes(args.nodes, false)?;
+        super::solve::check_nodes_capped(args.nodes)?;
     }
     let (sa, sb) = (read_summary(&args.a), read_summary(&args.b));
     if sa.is_none() && !args.a.join("solution.json").is_file() {

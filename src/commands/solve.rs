@@ -215,6 +215,17 @@ pub const MAX_NODES: usize = 2000;
 /// `solve --nodes 100000` was heading for about 7 GB).
 pub const BYTES_PER_NODE: f64 = 7.0e4;
 
+/// The `--nodes` limit of commands without `--allow-large` (studies, `compare --refine`).
+pub fn check_nodes_capped(nodes: usize) -> Result<(), String> {
+    if nodes > MAX_NODES {
+        return Err(format!(
+            "--nodes {nodes} exceeds the limit of {MAX_NODES} here (a solve would need roughly {:.1} GB of memory and hours); only `solve --allow-large` goes beyond it",
+            nodes as f64 * BYTES_PER_NODE / 1e9
+        ));
+    }
+    check_nodes(nodes, false)
+}
+
 /// The `--nodes` limit: at least 2, at most [`MAX_NODES`] unless `allow_large`.
 pub fn check_nodes(nodes: usize, allow_large: bool) -> Result<(), String> {
     if nodes < 2 {

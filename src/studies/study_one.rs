@@ -80,7 +80,7 @@ pub const TABLE_CHANNELS: [(&str, &str); 5] = [
 
 pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
-    crate::commands::solve::check_nodes(o.nodes, false)?;
+    crate::commands::solve::check_nodes_capped(o.nodes)?;
     let sys = crate::commands::load_system(&o.model)?;
     let reference = super::reference_moments::reference_with_moments(&sys)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed

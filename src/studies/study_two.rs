@@ -55,7 +55,7 @@ fn read_series(dir: &Path, column: &str) -> Result<(Vec<f64>, Vec<f64>), String>
 
 pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
-    crate::commands::solve::check_nodes(o.nodes, false)?;
+    crate::commands::solve::check_nodes_capped(o.nodes)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
