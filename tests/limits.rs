@@ -205,3 +205,14 @@ fn split_model_starts_zero_is_refused() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn static_optimisation_names_what_it_could_not_use() {
+    let sys = pedalopt::commands::load_system(&root().join("models/standard.toml")).unwrap();
+    let beta = [60f64.to_radians(), 75f64.to_radians(), 0.0];
+    let ok = pedalopt::guess::static_optimisation(&sys, &beta, &[0.0; 3], &[10.0, -20.0, 5.0]);
+    assert!(ok.is_ok(), "{ok:?}");
+    let e = pedalopt::guess::static_optimisation(&sys, &beta, &[0.0; 3], &[f64::NAN, 0.0, 0.0])
+        .unwrap_err();
+    assert!(e.contains("not finite") && e.contains("NaN"), "{e}");
+}
