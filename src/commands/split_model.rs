@@ -153,6 +153,12 @@ pub fn run(args: &SplitModelArgs) -> Result<i32, String> {
     report.push_str(&format!(
         "\n## `pedalopt check-model` on the new file\n\n```\n{check}```\n"
     ));
+    report.push_str(&format!(
+        "\nInput model: `{}`, content hash `{}` ({}).\n",
+        crate::paths::display_relative_to_crate(&args.model).display(),
+        result_dir::hash_bytes(text.as_bytes()),
+        super::tool_version()
+    ));
     result_dir::write_file_atomic(&args.out, outcome.model_text.as_bytes())?;
     result_dir::write_file_atomic(&report_path, report.as_bytes())?;
     stage("done");
