@@ -503,3 +503,64 @@ fn split_model_never_overwrites_its_input() {
     assert_eq!(std::fs::read_to_string(&existing).unwrap(), "keep");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_result_writer_refuses_an_existing_result() {
+    let dir = temp_dir("writers");
+    let out = dir.join("r");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.json"), "{\"earlier\": true}").unwrap();
+    std::fs::write(out.join("report.md"), "earlier").unwrap();
+    let o = s(&out);
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["torque-angle", "models/standard.toml", "--out", o],
+        vec!["reference", "models/standard.toml", "--out", o],
+        vec![
+            "simulate",
+            "models/standard.toml",
+            "--excitations",
+            "examples/excitation_blocks.toml",
+            "--out",
+            o,
+        ],
+        vec![
+            "study",
+            "one",
+            "--nodes",
+            "4",
+            "--anneal-evaluations",
+            "0",
+            "--out",
+            o,
+        ],
+        vec!["study", "two", "--nodes", "4", "--out", o],
+        vec![
+            "anneal",
+            "models/standard.toml",
+            "--criterion",
+            "ACT",
+            "--seed",
+            "1",
+            "--budget",
+            "1",
+            "--out",
+            o,
+        ],
+    ];
+    for c in commands {
+        let r = run(&c);
+        assert!(
+            r.code == 2 && r.stderr.contains("exists"),
+            "{}: {} {}",
+            c[0],
+            r.code,
+            r.stderr
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("summary.json")).unwrap(),
+            "{\"earlier\": true}"
+        );
+    }
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
