@@ -174,6 +174,14 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
         if let Err(e) = crate::commands::compare::run(&cargs) {
             let _ = writeln!(anneal_note, "(compare failed: {e})");
         }
+        // compare.md names the directories as they were while the study was written; name
+        // them where they will be.
+        let md = work.join("compare.md");
+        if let Ok(text) = std::fs::read_to_string(&md) {
+            let fixed = text.replace(&work.display().to_string(), &o.out.display().to_string());
+            std::fs::write(&md, fixed)
+                .map_err(|e| format!("cannot write {}: {e}", md.display()))?;
+        }
     }
     // Report.
     let names: Vec<String> = sys.model.muscles.iter().map(|m| m.name.clone()).collect();
