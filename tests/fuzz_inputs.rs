@@ -10,7 +10,8 @@
 //! annealing checkpoint.
 //!
 //! About 3000 cases by default (a few seconds in release); `PEDALOPT_FUZZ_CASES=<n>` sets the
-//! total, `PEDALOPT_FUZZ_SEED=<s>` the seed.
+//! total, `PEDALOPT_FUZZ_SEED=<s>` the seed, `PEDALOPT_FUZZ_DEEP=1` also simulates 0.05 s of
+//! every accepted mutation of the standard model (under the example excitation).
 
 use pedalopt::commands::solve::SolutionFile;
 use pedalopt::criteria::CriterionConfig;
@@ -276,8 +277,11 @@ fn mutated_inputs_never_panic() {
     let e = |x: &dyn std::fmt::Display| x.to_string();
 
     let mut targets: Vec<Target> = Vec::new();
+    let deep = std::env::var("PEDALOPT_FUZZ_DEEP").is_ok_and(|v| v == "1");
+    let example = root().join("examples/excitation_blocks.toml");
     for m in ["standard", "rect10", "hams10", "gast10"] {
         let reference = &reference;
+        let example = example.clone();
         targets.push(Target {
             name: format!("models/{m}.toml"),
             seed_text: read(&format!("models/{m}.toml")),
@@ -291,6 +295,18 @@ fn mutated_inputs_never_panic() {
                 let period = sys.model.task.period();
                 let times: Vec<f64> = (0..4).map(|k| period * k as f64 / 4.0).collect();
                 pedalopt::guess::default_guess(&sys, reference, &times, period)?;
+                if deep && m == "standard" {
+                    // PEDALOPT_FUZZ_DEEP=1: also 0.05 s of forward simulation under the
+                    // example excitation (the first work of simulate and anneal).
+                    let exc = pedalopt::commands::simulate::load_excitation(&example, &sys)?;
+                    let opts = pedalopt::simulate::SimulationOptions::default();
+                    let fm = pedalopt::simulate::ForwardModel::new(&sys, &exc, opts);
+                    let start = fm.start_state(
+                        pedalopt::commands::simulate::reference_start_feet(reference),
+                    )?;
+                    pedalopt::simulate::simulate(&sys, &exc, &start, 0.05, opts)
+                        .map_err(|x| e(&x))?;
+                }
                 Ok(())
             }),
         });
