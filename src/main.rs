@@ -43,6 +43,12 @@ enum Command {
         /// Relative tolerance of the integrator (absolute = rtol / 100).
         #[arg(long, default_value_t = 1e-6)]
         rtol: f64,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
+        /// Allow more than 200 revolutions.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Isometric joint torque–angle relations at full activation.
     TorqueAngle {
@@ -52,6 +58,9 @@ enum Command {
         /// Grid step [deg].
         #[arg(long, default_value_t = 5.0)]
         step: f64,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Solve one periodic revolution by direct collocation.
     Solve {
@@ -92,6 +101,12 @@ enum Command {
         no_sequence: bool,
         #[arg(long)]
         quiet: bool,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
+        /// Allow more than 2000 mesh intervals.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Check the whole problem's Jacobian and gradient against finite differences.
     CheckDerivatives {
@@ -126,12 +141,18 @@ enum Command {
         /// (default: the shipped models/).
         #[arg(long)]
         models_dir: Option<PathBuf>,
+        /// Replace an existing study directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Build the tracking reference (raw + derived channels incl. joint moments by inverse dynamics).
     Reference {
         model: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Re-simulate a solution's excitations with the forward simulator and report the drift.
     Verify {
@@ -162,7 +183,8 @@ enum Command {
         /// Base pattern of the initial guesses (block excitation TOML; default: built-in).
         #[arg(long)]
         start: Option<PathBuf>,
-        /// Continue from a protocol checkpoint (anneal.checkpoint.json).
+        /// Continue from a protocol checkpoint (anneal.checkpoint.json); when it is the one in
+        /// --out, that result is continued and replaced.
         #[arg(long)]
         resume: Option<PathBuf>,
         #[arg(long)]
@@ -175,6 +197,9 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
+        /// Replace an existing result directory --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Evaluate two result directories with the same simulator and metrics, side by side.
     Compare {
@@ -199,6 +224,9 @@ enum Command {
         nodes: usize,
         #[arg(long)]
         reference: Option<PathBuf>,
+        /// Replace an existing --out file and --refine directory (<annealing dir>/refined).
+        #[arg(long)]
+        force: bool,
     },
     /// Build a 10-muscle variant: split a biarticular muscle (RECT, HAMS or GAST) into two
     /// uniarticular ones and fit their and the neighbouring uniarticular muscles' F_max, L_opt
@@ -237,6 +265,9 @@ enum Command {
         /// seed in the report).
         #[arg(long)]
         no_curves_comparison: bool,
+        /// Replace an existing --out model file and report.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -272,6 +303,20 @@ fn main() {
     // Before any thread exists: single-threaded SCOTCH and allocator settings (see the
     // module docs of `pedalopt::solver::process`).
     pedalopt::solver::process::prepare();
+    // A panic is a bug: report it as one line (exit code 101), without a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("error: internal error (a bug in pedalopt, please report it): {msg}{at}");
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CheckModel { model } => commands::check_model::run(&model),
@@ -301,10 +346,23 @@ fn main() {
             revolutions,
             out,
             rtol,
-        } => commands::simulate::run(&model, &excitations, revolutions, &out, rtol),
-        Command::TorqueAngle { model, out, step } => {
-            commands::torque_angle::run(&model, &out, step)
-        }
+            force,
+            allow_large,
+        } => commands::simulate::run(&commands::simulate::SimulateArgs {
+            model,
+            excitations,
+            revolutions,
+            out,
+            rtol,
+            force,
+            allow_large,
+        }),
+        Command::TorqueAngle {
+            model,
+            out,
+            step,
+            force,
+        } => commands::torque_angle::run(&model, &out, step, force),
         Command::Solve {
             model,
             criterion,
@@ -320,6 +378,8 @@ fn main() {
             mesh_sequence,
             no_sequence,
             quiet,
+            force,
+            allow_large,
         } => commands::solve::run(&commands::solve::SolveArgs {
             model,
             criterion,
@@ -335,6 +395,8 @@ fn main() {
             ordering,
             mesh_sequence,
             no_sequence,
+            force,
+            allow_large,
         }),
         Command::CheckDerivatives {
             model,
@@ -343,7 +405,7 @@ fn main() {
             nodes,
             scheme,
         } => commands::check_derivatives::run(&model, &criterion, exponent, nodes, scheme),
-        Command::Reference { model, out } => commands::reference::run(&model, &out),
+        Command::Reference { model, out, force } => commands::reference::run(&model, &out, force),
         Command::Study {
             which,
             out,
@@ -352,6 +414,7 @@ fn main() {
             anneal_evaluations,
             seed,
             models_dir,
+            force,
         } => match which.as_str() {
             "one" => match model
                 .map(Ok)
@@ -365,6 +428,7 @@ fn main() {
                         nodes,
                         anneal_evaluations,
                         seed,
+                        force,
                     },
                 ),
             },
@@ -381,6 +445,7 @@ fn main() {
                             .collect(),
                         out,
                         nodes,
+                        force,
                     },
                 ),
             },
@@ -399,6 +464,7 @@ fn main() {
             starts,
             fibre_range,
             no_curves_comparison,
+            force,
         } => commands::split_model::run(&commands::split_model::SplitModelArgs {
             model,
             muscle,
@@ -411,6 +477,7 @@ fn main() {
             starts,
             fibre_range,
             curves_comparison: !no_curves_comparison,
+            force,
         }),
         Command::Anneal {
             model,
@@ -425,6 +492,7 @@ fn main() {
             reference,
             threads,
             quiet,
+            force,
         } => commands::anneal::run(&commands::anneal::AnnealArgs {
             model,
             criterion,
@@ -438,6 +506,7 @@ fn main() {
             reference,
             threads,
             quiet,
+            force,
         }),
         Command::Compare {
             a,
@@ -449,6 +518,7 @@ fn main() {
             refine,
             nodes,
             reference,
+            force,
         } => commands::compare::run(&commands::compare::CompareArgs {
             a,
             b,
@@ -459,6 +529,7 @@ fn main() {
             refine,
             nodes,
             reference,
+            force,
         }),
     };
     match result {

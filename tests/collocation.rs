@@ -75,6 +75,7 @@ fn solve_act(sys: &System, intervals: usize) -> (pedalopt::solve::SolveOutcome, 
         criterion: None,
         converged: None,
         multipliers: None,
+        provenance: None,
     };
     (out, sol)
 }
