@@ -1,8 +1,8 @@
 //! Collocation benchmark (SPEC §10): every built-in criterion on the standard model,
-//! Hermite–Simpson, solved twice side by side in one run — with the **old defaults** (MUMPS
-//! AMF ordering, one cold solve on the final mesh: pedalopt before 2026-12-15) and with the
-//! **new defaults** (SCOTCH ordering single-threaded, the default mesh sequence with warm
-//! starts: `pedalopt solve`'s path) — with CPU time of the solving thread, iterations, MUMPS
+//! Hermite–Simpson, solved twice side by side in one run — with the **old defaults** (tol
+//! 1e-6, MUMPS AMF ordering, one cold solve on the final mesh: pedalopt before 2026-12-15)
+//! and with the **new defaults** (tol 1e-8, SCOTCH ordering single-threaded, the default
+//! mesh sequence with warm starts: `pedalopt solve`'s path) — with CPU time of the solving thread, iterations, MUMPS
 //! factorisations per iteration (counted by intercepting `dmumps_c`, see below) and the
 //! objectives' relative difference; plus the cost of one constraint and one Jacobian
 //! evaluation, and the hand-derived Jacobian against the column-coloured finite-difference
@@ -124,17 +124,17 @@ fn config() -> Config {
 /// The settings of one side of the comparison.
 #[derive(Clone, Copy, PartialEq)]
 enum Defaults {
-    /// AMF ordering, one cold solve (pedalopt's defaults before 2026-12-15).
+    /// AMF ordering, one cold solve, tol 1e-6 (pedalopt's defaults before 2026-12-15).
     Old,
-    /// `default_ipopt` (SCOTCH) and `default_mesh_sequence` (`pedalopt solve`'s path).
+    /// `default_ipopt(DEFAULT_TOL)` (SCOTCH, tol 1e-8) and `default_mesh_sequence`
+    /// (`pedalopt solve`'s path).
     New,
 }
 
 fn ipopt_settings(d: Defaults) -> IpoptSettings {
-    let s = default_ipopt(1e-6, 3000);
     match d {
-        Defaults::Old => s.with_int_option("mumps_pivot_order", 2),
-        Defaults::New => s,
+        Defaults::Old => default_ipopt(1e-6, 3000).with_int_option("mumps_pivot_order", 2),
+        Defaults::New => default_ipopt(pedalopt::commands::solve::DEFAULT_TOL, 3000),
     }
 }
 
@@ -286,7 +286,7 @@ fn solve_side(
             "new"
         }
     );
-    println!("[{label}] solving (tol 1e-6, max 3000 iterations) …");
+    println!("[{label}] solving (max 3000 iterations) …");
     let mut last = Instant::now();
     let mut progress = |it: &IterationInfo| {
         if last.elapsed().as_secs_f64() >= 5.0 {
@@ -475,7 +475,7 @@ fn main() {
     let reference =
         pedalopt::outputs::load_reference(None, sys.model.crank_length).expect("reference data");
     println!(
-        "pedalopt collocation benchmark — model {}, Hermite–Simpson, Ipopt {IPOPT_VERSION}, default_ipopt(1e-6, 3000) (exact Hessian if the problem provides one, else L-BFGS; mumps_permuting_scaling 0); old = AMF ordering + one cold solve, new = SCOTCH (1 thread) + mesh sequence",
+        "pedalopt collocation benchmark — model {}, Hermite–Simpson, Ipopt {IPOPT_VERSION}, default_ipopt (exact Hessian if the problem provides one, else L-BFGS; mumps_permuting_scaling 0); old = tol 1e-6, AMF ordering, one cold solve; new = tol 1e-8, SCOTCH (1 thread), mesh sequence",
         cfg.model,
     );
     println!(
@@ -517,7 +517,7 @@ fn main() {
     }
 
     println!(
-        "\n=== Summary (Hermite–Simpson, tol 1e-6; CPU = the solving thread's CPU time; fact/it = MUMPS factorisations per iteration; Jacobian times at the initial point, fresh x) ==="
+        "\n=== Summary (Hermite–Simpson; CPU = the solving thread's CPU time; fact/it = MUMPS factorisations per iteration; Jacobian times at the initial point, fresh x) ==="
     );
     println!(
         "{:<14} {:>4} {:>6} {:<4} {:<6} {:>5} {:>8} {:>7} {:>7} {:>6} {:>7} {:>13} {:>10} {:<18} {:>7} {:>9} {:>6}",

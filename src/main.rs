@@ -81,7 +81,9 @@ enum Command {
         guess: Option<PathBuf>,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, default_value_t = 1e-6)]
+        /// Ipopt's convergence tolerance (see `DEFAULT_TOL` in the docs: 1e-6 leaves the
+        /// optimum biased by the barrier).
+        #[arg(long, default_value_t = pedalopt::commands::solve::DEFAULT_TOL)]
         tol: f64,
         #[arg(long, default_value_t = 3000)]
         max_iter: u32,

@@ -596,7 +596,7 @@ pub fn run(args: &CompareArgs) -> Result<i32, String> {
             intervals: args.nodes,
             scheme: crate::transcription::Scheme::HermiteSimpson,
             guess,
-            ipopt: super::solve::default_ipopt(1e-6, 3000),
+            ipopt: super::solve::default_ipopt(super::solve::DEFAULT_TOL, 3000),
             mesh_sequence: Vec::new(),
         };
         eprintln!(

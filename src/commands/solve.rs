@@ -327,6 +327,20 @@ pub fn criterion_from_arg(arg: &str, exponent: Option<f64>) -> Result<CriterionC
     }
 }
 
+/// Ipopt's convergence tolerance (`tol`) of `pedalopt solve`, the studies and `compare
+/// --refine`, since 2026-12-15 (before: 1e-6).
+///
+/// At 1e-6 the interior-point iterates stop while the barrier term still biases them: the
+/// objectives of these problems are O(0.01–1) and thousands of variable bounds are nearly
+/// active, so a final barrier parameter ≈ 1e-7 moves the optimum measurably. Measured at
+/// N = 50 from the default guess (2026-12-15), STRESS10 cold: tol 1e-6 objective 0.0081784,
+/// whole-body metabolic power 1168.9 W; tol 1e-8 0.0080604, 1112.1 W; tol 1e-9 0.0080576,
+/// 1107.8 W — the metabolic power of the 1e-6 "optimum" was 5 % off. ACT10 with the mesh
+/// sequence: tol 1e-8 0.0447729 / 1102.64 W against tol 1e-9 cold 0.0447721 / 1102.63 W.
+/// The mesh sequence makes the tighter tolerance cheap (STRESS10 3.5 s CPU at 1e-8 against
+/// 2.9 s at 1e-6; ACT10 4.2 s against 4.5 s).
+pub const DEFAULT_TOL: f64 = 1e-8;
+
 /// Default Ipopt settings of pedalopt (documented in README and `docs/CRITERIA.md`): tol
 /// 1e-6, the exact Hessian of the Lagrangian when every criterion term provides second
 /// derivatives (else limited-memory BFGS), the monotone (Fiacco–McCormick) barrier update,

@@ -35,7 +35,7 @@ pub fn run_solve(
         intervals,
         scheme: crate::transcription::Scheme::HermiteSimpson,
         guess: GuessSource::Default,
-        ipopt: default_ipopt(1e-6, 3000),
+        ipopt: default_ipopt(crate::commands::solve::DEFAULT_TOL, 3000),
         mesh_sequence: crate::solve::default_mesh_sequence(intervals),
     };
     let outcome = crate::solve::solve(sys, &settings, reference, None)?;

@@ -204,10 +204,11 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     );
     let _ = writeln!(
         md,
-        "Produced by `pedalopt study one --out {}` ({}), Hermite–Simpson collocation with N = {} mesh intervals, Ipopt tol 1e-6. Wall time of the whole study: {:.0} s.\n",
+        "Produced by `pedalopt study one --out {}` ({}), Hermite–Simpson collocation with N = {} mesh intervals, Ipopt tol {:e}. Wall time of the whole study: {:.0} s.\n",
         o.out.display(),
         crate::commands::tool_version(),
         o.nodes,
+        crate::commands::solve::DEFAULT_TOL,
         start.elapsed().as_secs_f64()
     );
     let _ = writeln!(
