@@ -32,9 +32,8 @@ pub fn shipped(relative: &str, option: &str) -> Result<PathBuf, String> {
     }
 }
 
-/// `path` relative to the repository root when it lies below it (so that text written into
-/// shipped files carries no machine-specific prefix), else `path` unchanged.
-pub fn display_relative_to_crate(path: &Path) -> PathBuf {
+/// `path` made absolute (against the working directory) and, where it exists, canonical.
+pub fn absolute(path: &Path) -> PathBuf {
     let abs = if path.is_absolute() {
         path.to_path_buf()
     } else {
@@ -42,7 +41,13 @@ pub fn display_relative_to_crate(path: &Path) -> PathBuf {
             .map(|d| d.join(path))
             .unwrap_or_else(|_| path.to_path_buf())
     };
-    let abs = abs.canonicalize().unwrap_or(abs);
+    abs.canonicalize().unwrap_or(abs)
+}
+
+/// `path` relative to the repository root when it lies below it (so that text written into
+/// shipped files carries no machine-specific prefix), else `path` unchanged.
+pub fn display_relative_to_crate(path: &Path) -> PathBuf {
+    let abs = absolute(path);
     let root = crate_root()
         .canonicalize()
         .unwrap_or_else(|_| crate_root().to_path_buf());

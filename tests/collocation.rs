@@ -4,19 +4,14 @@
 use pedalopt::commands::check_derivatives::check;
 use pedalopt::commands::solve::{SolutionFile, default_ipopt};
 use pedalopt::criteria::CriterionConfig;
-use pedalopt::model::Model;
 use pedalopt::solve::{GuessSource, SolveSettings, solve};
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;
 
+mod common;
+
 fn system() -> System {
-    System::new(
-        Model::load(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/models/standard.toml"
-        )))
-        .unwrap(),
-    )
+    common::standard_system()
 }
 
 #[test]

@@ -3,21 +3,16 @@
 
 use pedalopt::commands::solve::default_ipopt;
 use pedalopt::criteria::CriterionConfig;
-use pedalopt::model::Model;
 use pedalopt::solve::{
     GuessSource, MeshGuess, SolveSettings, check_mesh_sequence, default_mesh_sequence, solve,
 };
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;
 
+mod common;
+
 fn system() -> System {
-    System::new(
-        Model::load(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/models/standard.toml"
-        )))
-        .unwrap(),
-    )
+    common::standard_system()
 }
 
 fn settings(criterion: &str, intervals: usize, sequence: Vec<usize>) -> SolveSettings {

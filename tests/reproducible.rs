@@ -3,19 +3,14 @@
 
 use pedalopt::commands::solve::default_ipopt;
 use pedalopt::criteria::CriterionConfig;
-use pedalopt::model::Model;
 use pedalopt::solve::{GuessSource, SolveSettings, solve};
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;
 
+mod common;
+
 fn system() -> System {
-    System::new(
-        Model::load(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/models/standard.toml"
-        )))
-        .unwrap(),
-    )
+    common::standard_system()
 }
 
 fn solve_once(sys: &System, criterion: &str, intervals: usize) -> (Vec<f64>, usize) {

@@ -37,17 +37,7 @@ pub fn hash_file(path: &Path) -> Result<String, String> {
     Ok(hash_bytes(&bytes))
 }
 
-/// `path` made absolute (against the working directory) and, where it exists, canonical.
-pub fn absolute(path: &Path) -> PathBuf {
-    let abs = if path.is_absolute() {
-        path.to_path_buf()
-    } else {
-        std::env::current_dir()
-            .map(|d| d.join(path))
-            .unwrap_or_else(|_| path.to_path_buf())
-    };
-    abs.canonicalize().unwrap_or(abs)
-}
+pub use crate::paths::absolute;
 
 /// Canonical form of a path that may not exist yet: its parent canonicalised, plus its name.
 pub fn canonical_target(path: &Path) -> PathBuf {

@@ -1,0 +1,15 @@
+//! Helpers shared by the integration tests.
+
+use pedalopt::model::Model;
+use pedalopt::system::System;
+
+/// The shipped standard model.
+pub fn standard_system() -> System {
+    System::new(
+        Model::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/models/standard.toml"
+        )))
+        .unwrap(),
+    )
+}
