@@ -268,7 +268,7 @@ pub fn build_nlp_with_terms(
                     layout.n_vars
                 ));
             }
-            if g.scheme == settings.scheme && g.intervals == settings.intervals {
+            if g.is_mesh_of(settings) {
                 if g.points.len() != t.n_points {
                     return Err(format!(
                         "the guess has {} points; a {} mesh of {} intervals has {}",
@@ -383,7 +383,7 @@ pub fn solve(
     let start = std::time::Instant::now();
     let mut stages = Vec::new();
     let mut guess = settings.guess.clone();
-    let mut totals = (0usize, 0.0f64, crate::solver::EvalTimes::default(), 0usize);
+    let mut earlier: Vec<crate::solver::SolveReport> = Vec::new();
     let mut first_guess_report = None;
     let mut continuation = None;
     for &n in &settings.mesh_sequence {
@@ -397,9 +397,6 @@ pub fn solve(
             solve_one_mesh(sys, &stage, reference, Some(&mut forward))?
         };
         stages.push(MeshStage::of(&out, n, t0.elapsed().as_secs_f64()));
-        totals.0 += out.report.iterations;
-        totals.2.accumulate(&out.report.evaluation_seconds);
-        totals.3 += out.report.regularised_iterations;
         if first_guess_report.is_none() {
             first_guess_report = out.guess_report.clone();
         }
@@ -409,6 +406,7 @@ pub fn solve(
         if out.report.is_success() {
             guess = GuessSource::Mesh(MeshGuess::from_outcome(&out, true));
         }
+        earlier.push(out.report);
     }
     let mut last = settings.clone();
     last.mesh_sequence = Vec::new();
@@ -420,10 +418,10 @@ pub fn solve(
         settings.intervals,
         t0.elapsed().as_secs_f64(),
     ));
-    if stages.len() > 1 {
-        out.report.iterations += totals.0;
-        out.report.regularised_iterations += totals.3;
-        out.report.evaluation_seconds.accumulate(&totals.2);
+    if !earlier.is_empty() {
+        for e in &earlier {
+            out.report.add_earlier_stage(e);
+        }
         out.report.wall_seconds = start.elapsed().as_secs_f64();
         out.setup_seconds = 0.0;
         out.guess_report = first_guess_report.or(out.guess_report);
@@ -456,12 +454,16 @@ impl MeshGuess {
         MeshGuess {
             scheme: t.scheme,
             intervals: t.n_intervals,
-            points: (0..t.n_points)
-                .map(|p| out.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
-                .collect(),
+            points: t.point_vectors(&out.report.x),
             multipliers: Some(out.report.multipliers()),
             warm,
         }
+    }
+
+    /// Is this guess on the mesh `settings` solves (so its points and multipliers fit as
+    /// they are)?
+    pub fn is_mesh_of(&self, settings: &SolveSettings) -> bool {
+        self.scheme == settings.scheme && self.intervals == settings.intervals
     }
 }
 
@@ -529,12 +531,8 @@ fn solve_one_mesh(
             reference,
             progress,
         )?;
-        out.report.iterations += stage1.report.iterations;
-        out.report.regularised_iterations += stage1.report.regularised_iterations;
+        out.report.add_earlier_stage(&stage1.report);
         out.report.wall_seconds += stage1.report.wall_seconds + out.setup_seconds;
-        out.report
-            .evaluation_seconds
-            .accumulate(&stage1.report.evaluation_seconds);
         out.guess_report = stage1.guess_report;
         out.continuation = Some(Continuation {
             exponent: CONTINUATION_EXPONENT,
@@ -574,7 +572,7 @@ pub fn solve_with_terms(
         && g.warm
     {
         let t = &nlp.transcription;
-        let same_mesh = g.scheme == settings.scheme && g.intervals == settings.intervals;
+        let same_mesh = g.is_mesh_of(settings);
         // Multipliers only on the same mesh: carried to a finer mesh (scaled by the quadrature
         // weights and interpolated in time) they cost iterations, measured at N = 100 from
         // N = 50 (e.g. ENERGY 81 vs 69, ACT10 43 vs 41 final-stage iterations).

@@ -64,9 +64,7 @@ fn solve_act(sys: &System, intervals: usize) -> (pedalopt::solve::SolveOutcome, 
         intervals: Some(intervals),
         variables: pedalopt::ocp::variable_names(sys),
         times: t.point_times(),
-        points: (0..t.n_points)
-            .map(|p| out.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
-            .collect(),
+        points: t.point_vectors(&out.report.x),
         criterion: None,
         converged: None,
         multipliers: None,

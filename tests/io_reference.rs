@@ -331,14 +331,10 @@ fn theta_deg(k: f64) -> f64 {
 fn reference_file_is_the_unaltered_raw_copy() {
     // Length and FNV-1a 64 of the shared file's bytes (data/reference/README.md).
     let bytes = std::fs::read(reference_path()).unwrap();
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in &bytes {
-        hash ^= u64::from(b);
-        hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
     assert_eq!(bytes.len(), 19_441);
     assert_eq!(
-        hash, 0x20b5_08f4_9f7a_aa9f,
+        pedalopt::io::result_dir::hash_bytes(&bytes),
+        format!("fnv1a64:{:016x}", 0x20b5_08f4_9f7a_aa9f_u64),
         "the raw reference file was altered"
     );
 }

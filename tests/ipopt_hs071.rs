@@ -6,7 +6,7 @@
 
 use pedalopt::solver::{
     IpoptOption, IpoptSettings, IterationInfo, NlpProblem, NlpScaling, NlpScalingMethod,
-    SolveStatus, SolverError, solve,
+    SolveStatus, SolverError, solve, solve_from,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -21,6 +21,8 @@ struct Hs071 {
     /// Panic in `constraints` on this call (1-based).
     panic_on_constraints_call: Option<usize>,
     constraints_calls: usize,
+    /// Starting point (`None`: the standard (1, 5, 5, 1)).
+    start: Option<[f64; 4]>,
 }
 
 const X_STAR: [f64; 4] = [1.00000000, 4.74299963, 3.82114998, 1.37940829];
@@ -62,7 +64,7 @@ impl NlpProblem for Hs071 {
         gu[1] = 40.0;
     }
     fn initial_point(&self, x: &mut [f64]) {
-        x.copy_from_slice(&[1.0, 5.0, 5.0, 1.0]);
+        x.copy_from_slice(&self.start.unwrap_or([1.0, 5.0, 5.0, 1.0]));
     }
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         (0..2).flat_map(|i| (0..4).map(move |j| (i, j))).collect()
@@ -779,4 +781,73 @@ fn nested_solve_is_an_error_not_a_deadlock() {
         nested_result.unwrap().unwrap_err(),
         SolverError::NestedSolve
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Warm start with multipliers (`solve_from`)
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn warm_start_from_the_optimum_with_its_multipliers_stays_there() {
+    let cold = solve(&mut Hs071::default(), &tight(), None).unwrap();
+    assert!(cold.is_success());
+    let warm_settings = tight()
+        .with_str_option("warm_start_init_point", "yes")
+        .with_num_option("mu_init", 1e-9)
+        .with_num_option("warm_start_bound_push", 1e-9)
+        .with_num_option("warm_start_mult_bound_push", 1e-9);
+    let mut at_optimum = Hs071 {
+        start: Some([cold.x[0], cold.x[1], cold.x[2], cold.x[3]]),
+        ..Hs071::default()
+    };
+    let warm = solve_from(
+        &mut at_optimum,
+        &warm_settings,
+        None,
+        Some(&cold.multipliers()),
+    )
+    .unwrap();
+    assert!(warm.is_success(), "{}", warm.status);
+    assert_hs071_solution(&warm.x, warm.objective);
+    // (On HS071 a primal-only start at the optimum with the same barrier also takes 4
+    // iterations, measured; the pedaling problem's same-mesh warm start is checked in
+    // tests/mesh_sequence.rs.)
+    assert!(
+        warm.iterations < cold.iterations,
+        "warm {} vs cold {} iterations",
+        warm.iterations,
+        cold.iterations
+    );
+    for (a, b) in warm.multipliers_g.iter().zip(&cold.multipliers_g) {
+        assert!((a - b).abs() < 1e-6, "multipliers moved: {a} vs {b}");
+    }
+}
+
+#[test]
+fn starting_multipliers_of_the_wrong_size_or_sign_are_refused() {
+    let good = solve(&mut Hs071::default(), &tight(), None)
+        .unwrap()
+        .multipliers();
+    let mut short = good.clone();
+    short.g.pop();
+    let e = solve_from(&mut Hs071::default(), &tight(), None, Some(&short)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SolverError::DimensionMismatch {
+                expected: 2,
+                found: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let mut negative = good.clone();
+    negative.x_lower[2] = -1.0;
+    let e = solve_from(&mut Hs071::default(), &tight(), None, Some(&negative)).unwrap_err();
+    assert!(e.to_string().contains("x_lower[2]"), "{e}");
+    let mut nan = good;
+    nan.g[0] = f64::NAN;
+    let e = solve_from(&mut Hs071::default(), &tight(), None, Some(&nan)).unwrap_err();
+    assert!(e.to_string().contains("g[0]"), "{e}");
 }

@@ -25,7 +25,7 @@ pub struct SolutionFile {
     pub times: Vec<f64>,
     pub points: Vec<Vec<f64>>,
     /// Collocation results: the criterion solved and whether Ipopt converged (a converged
-    /// solution of the same criterion is warm-started, see [`guess_from`]).
+    /// solution of the same criterion is warm-started, see [`guess_for_criterion`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub criterion: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -34,19 +34,11 @@ pub struct SolutionFile {
     /// order (`crate::transcription` module docs) — constraints `g`, lower and upper variable
     /// bounds — for a warm start of the same mesh.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub multipliers: Option<StoredMultipliers>,
+    pub multipliers: Option<crate::solver::Multipliers>,
     /// Model (absolute path and content hash), criterion, settings and tool of the result;
     /// absent in files written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<crate::io::result_dir::Provenance>,
-}
-
-/// Final multipliers of a collocation solve as stored in `solution.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct StoredMultipliers {
-    pub g: Vec<f64>,
-    pub x_lower: Vec<f64>,
-    pub x_upper: Vec<f64>,
 }
 
 impl SolutionFile {
@@ -249,23 +241,26 @@ pub const BYTES_PER_NODE: f64 = 7.0e4;
 
 /// The `--nodes` limit of commands without `--allow-large` (studies, `compare --refine`).
 pub fn check_nodes_capped(nodes: usize) -> Result<(), String> {
-    if nodes > MAX_NODES {
-        return Err(format!(
-            "--nodes {nodes} exceeds the limit of {MAX_NODES} here (a solve would need roughly {:.1} GB of memory and hours); only `solve --allow-large` goes beyond it",
-            nodes as f64 * BYTES_PER_NODE / 1e9
-        ));
-    }
-    check_nodes(nodes, false)
+    nodes_within(
+        nodes,
+        false,
+        " here",
+        "only `solve --allow-large` goes beyond it",
+    )
 }
 
 /// The `--nodes` limit: at least 2, at most [`MAX_NODES`] unless `allow_large`.
 pub fn check_nodes(nodes: usize, allow_large: bool) -> Result<(), String> {
+    nodes_within(nodes, allow_large, "", "add --allow-large to run it anyway")
+}
+
+fn nodes_within(nodes: usize, allow_large: bool, place: &str, remedy: &str) -> Result<(), String> {
     if nodes < 2 {
         return Err(format!("--nodes must be at least 2 (got {nodes})"));
     }
     if nodes > MAX_NODES && !allow_large {
         return Err(format!(
-            "--nodes {nodes} exceeds the limit of {MAX_NODES} (a solve would need roughly {:.1} GB of memory and hours); add --allow-large to run it anyway",
+            "--nodes {nodes} exceeds the limit of {MAX_NODES}{place} (a solve would need roughly {:.1} GB of memory and hours); {remedy}",
             nodes as f64 * BYTES_PER_NODE / 1e9
         ));
     }
@@ -372,8 +367,8 @@ pub fn default_ipopt(tol: f64, max_iter: u32) -> IpoptSettings {
     .with_int_option("mumps_permuting_scaling", 0)
 }
 
-/// The warm-start source for a solve of `criterion`: [`guess_from_model`]'s validated guess,
-/// and for a collocation solution (its scheme and mesh recorded) becomes a [`GuessSource::Mesh`]:
+/// The warm-start source for a solve of `criterion`, validated as in [`guess_from_model`]. A
+/// collocation solution (its scheme and mesh recorded) becomes a [`GuessSource::Mesh`]:
 /// copied onto the same mesh, resampled consistently with its scheme onto another. It is
 /// warm-started (barrier near the solution, and on the same mesh its stored multipliers)
 /// when it converged and solved the criterion `criterion`; any other result (a simulation,
@@ -386,16 +381,20 @@ pub fn guess_for_criterion(
     criterion: &str,
     note: &mut dyn FnMut(String),
 ) -> Result<GuessSource, String> {
-    let guess = guess_from_model(path, sys, model)?;
-    let Some(p) = path else { return Ok(guess) };
-    let s = SolutionFile::load(p)?;
+    let Some(p) = path else {
+        return Ok(GuessSource::Default);
+    };
+    let s = load_guess(p, sys, model)?;
     let (Some(scheme), Some(intervals)) = (s.scheme.as_deref(), s.intervals) else {
         note(format!(
             "guess {}: a {} result, interpolated linearly in time (cold start)",
             p.display(),
             s.kind
         ));
-        return Ok(guess);
+        return Ok(GuessSource::Points {
+            times: s.times,
+            values: s.points,
+        });
     };
     let scheme: Scheme = scheme
         .parse()
@@ -421,11 +420,7 @@ pub fn guess_for_criterion(
         scheme,
         intervals,
         points: s.points,
-        multipliers: s.multipliers.map(|m| crate::solver::Multipliers {
-            g: m.g,
-            x_lower: m.x_lower,
-            x_upper: m.x_upper,
-        }),
+        multipliers: s.multipliers,
         warm,
     }))
 }
@@ -454,6 +449,15 @@ pub fn guess_from_model(
     let Some(p) = path else {
         return Ok(GuessSource::Default);
     };
+    let s = load_guess(p, sys, model)?;
+    Ok(GuessSource::Points {
+        times: s.times,
+        values: s.points,
+    })
+}
+
+/// The validated solution file behind a `--guess` (see [`guess_from_model`]).
+fn load_guess(p: &Path, sys: &System, model: Option<&Path>) -> Result<SolutionFile, String> {
     let file = SolutionFile::file_of(p);
     let summary_path = file
         .parent()
@@ -530,10 +534,7 @@ pub fn guess_from_model(
         s.kind,
         file.display()
     );
-    Ok(GuessSource::Points {
-        times: s.times,
-        values: s.points,
-    })
+    Ok(s)
 }
 
 /// Write every output of a solve into `out`; returns the summary.
@@ -582,9 +583,7 @@ pub fn write_outputs(
         .map(|j| crate::transcription::Dae::variable_name(&t.dae, j))
         .collect();
     let times = t.point_times();
-    let points: Vec<Vec<f64>> = (0..t.n_points)
-        .map(|p| outcome.report.x[p * t.n_vars..(p + 1) * t.n_vars].to_vec())
-        .collect();
+    let points = t.point_vectors(&outcome.report.x);
     let sol = SolutionFile {
         format_version: 1,
         kind: kind.into(),
@@ -597,11 +596,7 @@ pub fn write_outputs(
         points,
         criterion: Some(settings.criterion.name.clone()),
         converged: Some(outcome.report.is_success()),
-        multipliers: Some(StoredMultipliers {
-            g: outcome.report.multipliers_g.clone(),
-            x_lower: outcome.report.multipliers_x_lower.clone(),
-            x_upper: outcome.report.multipliers_x_upper.clone(),
-        }),
+        multipliers: Some(outcome.report.multipliers()),
         provenance: Some(provenance.clone()),
     };
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)

@@ -706,8 +706,8 @@ pub fn solve(
 }
 
 /// Multipliers of an NLP in Ipopt's convention (see [`SolveReport::multipliers_g`]): the
-/// starting multipliers of a warm start.
-#[derive(Debug, Clone, PartialEq)]
+/// starting multipliers of a warm start (stored as such in a result's `solution.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Multipliers {
     /// Constraint multipliers λ (length m).
     pub g: Vec<f64>,
@@ -726,6 +726,16 @@ impl SolveReport {
             x_upper: self.multipliers_x_upper.clone(),
         }
     }
+
+    /// Count an earlier stage of the same solve (an exponent-homotopy or coarser-mesh stage)
+    /// into this report: its iterations, regularised iterations and evaluation times. Wall
+    /// time is the caller's to set (stages may have set-up time between them).
+    pub fn add_earlier_stage(&mut self, earlier: &SolveReport) {
+        self.iterations += earlier.iterations;
+        self.regularised_iterations += earlier.regularised_iterations;
+        self.evaluation_seconds
+            .accumulate(&earlier.evaluation_seconds);
+    }
 }
 
 /// [`solve`] with starting multipliers. Ipopt uses them only with the option
@@ -743,18 +753,26 @@ pub fn solve_from(
     }
     let data = ProblemData::gather(problem, !settings.limited_memory)?;
     if let Some(w) = initial_multipliers {
-        for (which, values, expected, nonnegative) in [
-            ("g", &w.g, data.m, false),
-            ("x_lower", &w.x_lower, data.n, true),
-            ("x_upper", &w.x_upper, data.n, true),
+        for (which, what, values, expected, nonnegative) in [
+            ("g", "initial constraint multipliers", &w.g, data.m, false),
+            (
+                "x_lower",
+                "initial lower-bound multipliers",
+                &w.x_lower,
+                data.n,
+                true,
+            ),
+            (
+                "x_upper",
+                "initial upper-bound multipliers",
+                &w.x_upper,
+                data.n,
+                true,
+            ),
         ] {
             if values.len() != expected {
                 return Err(SolverError::DimensionMismatch {
-                    what: match which {
-                        "g" => "initial constraint multipliers",
-                        "x_lower" => "initial lower-bound multipliers",
-                        _ => "initial upper-bound multipliers",
-                    },
+                    what,
                     expected,
                     found: values.len(),
                 });

@@ -326,6 +326,14 @@ impl<D: Dae> Transcription<D> {
         self.is_periodic() && k + 1 == self.n_intervals
     }
 
+    /// The point vectors of `x` (one per point, in point order).
+    pub fn point_vectors(&self, x: &[f64]) -> Vec<Vec<f64>> {
+        x.chunks_exact(self.n_vars)
+            .take(self.n_points)
+            .map(<[f64]>::to_vec)
+            .collect()
+    }
+
     pub fn n_x(&self) -> usize {
         self.n_points * self.n_vars
     }
