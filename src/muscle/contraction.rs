@@ -57,6 +57,113 @@ pub fn fv_params(m: &MuscleParams) -> ForceVelocityParams {
     }
 }
 
+/// The parts of the contraction model that do not depend on the fibre velocity, at one
+/// (a, l̃, L_MTU): the forward simulator's equilibrium solve varies only ṽ, so it evaluates
+/// these once and [`VelocityIndependent::residual`] per iterate. [`evaluate`] is built from
+/// the same pieces, so both give bit-identical residuals.
+struct VelocityIndependent {
+    a: f64,
+    cos_pen: f64,
+    d_root: f64,
+    d_cos: f64,
+    /// F_SE/F_max and dF_SE/dL_SE [1/m].
+    fse: f64,
+    dfse_dlse: f64,
+    fpe: f64,
+    dfpe_dl: f64,
+    fiso: f64,
+    dfiso: f64,
+    dh: f64,
+    arel: f64,
+    damp: f64,
+    fv: ForceVelocityParams,
+}
+
+impl VelocityIndependent {
+    fn new(m: &MuscleParams, a: f64, l_norm: f64, mtu_length: f64) -> Self {
+        // Pennation (constant thickness).
+        let s0 = m.pennation.sin();
+        let root = (l_norm * l_norm - s0 * s0).max(1e-12).sqrt(); // = l̃ cos φ
+        let cos_pen = root / l_norm;
+        let d_root = l_norm / root; // d(l̃ cos φ)/dl̃
+        let d_cos = s0 * s0 / (l_norm * l_norm * l_norm) / cos_pen; // dcosφ/dl̃
+
+        // Series elastic element.
+        let ext_at_fmax = m.tendon_strain * m.tendon_slack_length;
+        let l_se = mtu_length - m.optimal_length * root;
+        let (fse, dfse_dx) = quadratic_elastic((l_se - m.tendon_slack_length) / ext_at_fmax);
+        let dfse_dlse = dfse_dx / ext_at_fmax;
+
+        // Parallel elastic element.
+        let (fpe, dfpe_dx) = quadratic_elastic((l_norm - m.parallel_slack) / m.parallel_strain);
+        let dfpe_dl = dfpe_dx / m.parallel_strain;
+
+        // Contractile element: the velocity-independent factors.
+        let (fiso, dfiso) = force_length(l_norm, m.width);
+        let (h, dh) = long_fibre_factor(l_norm, m.width);
+        VelocityIndependent {
+            a,
+            cos_pen,
+            d_root,
+            d_cos,
+            fse,
+            dfse_dlse,
+            fpe,
+            dfpe_dl,
+            fiso,
+            dfiso,
+            dh,
+            arel: m.arel * h,
+            damp: m.damping / m.max_velocity,
+            fv: fv_params(m),
+        }
+    }
+
+    /// The residual and ∂residual/∂ṽ at fibre velocity `v_norm` — the same arithmetic as
+    /// [`evaluate`]'s `residual` and `d_residual[2]`.
+    #[inline]
+    fn residual(&self, v_norm: f64) -> (f64, f64) {
+        let fv = force_velocity(v_norm, self.fiso, self.arel, &self.fv);
+        let fce = self.a * fv.f + self.damp * v_norm;
+        let fibre = fce + self.fpe;
+        let dfce_dv = self.a * fv.df_dv + self.damp;
+        (self.fse - fibre * self.cos_pen, -dfce_dv * self.cos_pen)
+    }
+
+    fn evaluate(&self, m: &MuscleParams, v_norm: f64) -> ContractionEval {
+        let fmax = m.max_force;
+        let dfse_dl = self.dfse_dlse * (-m.optimal_length * self.d_root);
+        let fv = force_velocity(v_norm, self.fiso, self.arel, &self.fv);
+        let df_dl = fv.df_dfiso * self.dfiso + fv.df_darel * m.arel * self.dh;
+        let a = self.a;
+        let fce = a * fv.f + self.damp * v_norm;
+        let dfce = [fv.f, a * df_dl, a * fv.df_dv + self.damp];
+
+        let cos_pen = self.cos_pen;
+        let fibre = fce + self.fpe;
+        let residual = self.fse - fibre * cos_pen;
+        let d_residual = [
+            -dfce[0] * cos_pen,
+            dfse_dl - (dfce[1] + self.dfpe_dl) * cos_pen - fibre * self.d_cos,
+            -dfce[2] * cos_pen,
+            self.dfse_dlse,
+        ];
+        ContractionEval {
+            residual,
+            d_residual,
+            tendon_force: self.fse * fmax,
+            d_tendon_force: [dfse_dl * fmax, self.dfse_dlse * fmax],
+            ce_force: fce * fmax,
+            d_ce_force: [dfce[0] * fmax, dfce[1] * fmax, dfce[2] * fmax],
+            pe_force: self.fpe * fmax,
+            fiso: self.fiso,
+            d_fiso: self.dfiso,
+            active_factor: fv.f,
+            cos_pennation: cos_pen,
+        }
+    }
+}
+
 /// Evaluate the contraction model at activation `a`, normalised fibre length `l_norm`,
 /// normalised fibre velocity `v_norm` [L_opt/s] and MTU length `mtu_length` [m].
 pub fn evaluate(
@@ -66,56 +173,7 @@ pub fn evaluate(
     v_norm: f64,
     mtu_length: f64,
 ) -> ContractionEval {
-    let fmax = m.max_force;
-    // Pennation (constant thickness).
-    let s0 = m.pennation.sin();
-    let root = (l_norm * l_norm - s0 * s0).max(1e-12).sqrt(); // = l̃ cos φ
-    let cos_pen = root / l_norm;
-    let d_root = l_norm / root; // d(l̃ cos φ)/dl̃
-    let d_cos = s0 * s0 / (l_norm * l_norm * l_norm) / cos_pen; // dcosφ/dl̃
-
-    // Series elastic element.
-    let ext_at_fmax = m.tendon_strain * m.tendon_slack_length;
-    let l_se = mtu_length - m.optimal_length * root;
-    let (fse, dfse_dx) = quadratic_elastic((l_se - m.tendon_slack_length) / ext_at_fmax);
-    let dfse_dlse = dfse_dx / ext_at_fmax;
-    let dfse_dl = dfse_dlse * (-m.optimal_length * d_root);
-
-    // Parallel elastic element.
-    let (fpe, dfpe_dx) = quadratic_elastic((l_norm - m.parallel_slack) / m.parallel_strain);
-    let dfpe_dl = dfpe_dx / m.parallel_strain;
-
-    // Contractile element.
-    let (fiso, dfiso) = force_length(l_norm, m.width);
-    let (h, dh) = long_fibre_factor(l_norm, m.width);
-    let arel = m.arel * h;
-    let fv = force_velocity(v_norm, fiso, arel, &fv_params(m));
-    let df_dl = fv.df_dfiso * dfiso + fv.df_darel * m.arel * dh;
-    let damp = m.damping / m.max_velocity;
-    let fce = a * fv.f + damp * v_norm;
-    let dfce = [fv.f, a * df_dl, a * fv.df_dv + damp];
-
-    let fibre = fce + fpe;
-    let residual = fse - fibre * cos_pen;
-    let d_residual = [
-        -dfce[0] * cos_pen,
-        dfse_dl - (dfce[1] + dfpe_dl) * cos_pen - fibre * d_cos,
-        -dfce[2] * cos_pen,
-        dfse_dlse,
-    ];
-    ContractionEval {
-        residual,
-        d_residual,
-        tendon_force: fse * fmax,
-        d_tendon_force: [dfse_dl * fmax, dfse_dlse * fmax],
-        ce_force: fce * fmax,
-        d_ce_force: [dfce[0] * fmax, dfce[1] * fmax, dfce[2] * fmax],
-        pe_force: fpe * fmax,
-        fiso,
-        d_fiso: dfiso,
-        active_factor: fv.f,
-        cos_pennation: cos_pen,
-    }
+    VelocityIndependent::new(m, a, l_norm, mtu_length).evaluate(m, v_norm)
 }
 
 /// Tendon force rate `Ḟ_SE = dF_SE/dL_SE · L̇_SE` [N/s], `L̇_SE = L̇_MTU − L_opt ρ'(l̃) ṽ` with
@@ -162,12 +220,14 @@ pub fn solve_fibre_velocity(
     mtu_length: f64,
     guess: f64,
 ) -> (f64, ContractionEval) {
-    let r = |v: f64| evaluate(m, a, l_norm, v, mtu_length);
+    // Only ṽ varies: the velocity-independent parts are evaluated once.
+    let fixed = VelocityIndependent::new(m, a, l_norm, mtu_length);
+    let r = |v: f64| fixed.residual(v);
     // Bracket: r(lo) > 0 > r(hi).
     let mut lo = guess - 1.0;
     let mut hi = guess + 1.0;
     let mut step = 1.0;
-    while r(lo).residual <= 0.0 {
+    while r(lo).0 <= 0.0 {
         step *= 2.0;
         lo = guess - step;
         if step > 1e7 {
@@ -175,7 +235,7 @@ pub fn solve_fibre_velocity(
         }
     }
     step = 1.0;
-    while r(hi).residual >= 0.0 {
+    while r(hi).0 >= 0.0 {
         step *= 2.0;
         hi = guess + step;
         if step > 1e7 {
@@ -187,16 +247,16 @@ pub fn solve_fibre_velocity(
     let mut step_before_last = hi - lo;
     let mut last_step = step_before_last;
     for _ in 0..200 {
-        if e.residual.abs() < 1e-12 {
+        if e.0.abs() < 1e-12 {
             break;
         }
-        if e.residual > 0.0 {
+        if e.0 > 0.0 {
             lo = v;
         } else {
             hi = v;
         }
-        let slope = e.d_residual[2];
-        let mut next = v - e.residual / slope;
+        let slope = e.1;
+        let mut next = v - e.0 / slope;
         if !next.is_finite()
             || next <= lo
             || next >= hi
@@ -212,7 +272,7 @@ pub fn solve_fibre_velocity(
             break;
         }
     }
-    (v, e)
+    (v, fixed.evaluate(m, v))
 }
 
 /// Normalised fibre length at which the muscle is in static equilibrium (ṽ = 0) for
@@ -348,4 +408,27 @@ pub fn isometric_solution(m: &MuscleParams, a: f64, mtu_length: f64) -> Option<I
         d_l_norm,
         d_tendon_force,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The equilibrium solve's residual (velocity-independent parts evaluated once) is the
+    /// same arithmetic as [`evaluate`]: bit-identical values and ∂r/∂ṽ, pennated or not.
+    #[test]
+    fn velocity_residual_is_bitwise_evaluate() {
+        for pennation in [0.0, 0.3] {
+            let m = crate::muscle::tests::test_muscle(pennation);
+            for (a, l, lmtu) in [(0.01, 0.7, 0.43), (0.5, 1.0, 0.45), (1.0, 1.4, 0.49)] {
+                let fixed = VelocityIndependent::new(&m, a, l, lmtu);
+                for v in [-12.0, -3.0, -0.01, 0.0, 0.02, 0.5, 4.0, 30.0] {
+                    let full = evaluate(&m, a, l, v, lmtu);
+                    let (r, dr) = fixed.residual(v);
+                    assert_eq!(r.to_bits(), full.residual.to_bits(), "r at v = {v}");
+                    assert_eq!(dr.to_bits(), full.d_residual[2].to_bits(), "dr at v = {v}");
+                }
+            }
+        }
+    }
 }

@@ -247,10 +247,13 @@ impl<'a> ForwardModel<'a> {
                 }
             }
         }
-        let mut sk_eff = sk.clone();
-        if !self.options.gravity {
-            sk_eff.gravity = 0.0;
-        }
+        let sk_eff = if self.options.gravity {
+            std::borrow::Cow::Borrowed(sk)
+        } else {
+            let mut s = sk.clone();
+            s.gravity = 0.0;
+            std::borrow::Cow::Owned(s)
+        };
         let load = if self.options.load {
             sys.model.load
         } else {
