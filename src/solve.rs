@@ -303,13 +303,9 @@ pub fn build_nlp_with_terms(
     for i in 0..n {
         x0[i] = x0[i].clamp(xl[i], xu[i]);
     }
-    let mut nlp = CollocationNlp::new(t, x0)?;
-    // Objective scaling: the presets' weights already make the criterion O(0.01–1) at a
-    // solution; PEDALOPT_OBJECTIVE_SCALE overrides it for experiments.
-    nlp.objective_scale = std::env::var("PEDALOPT_OBJECTIVE_SCALE")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1.0);
+    // No objective scaling: the presets' weights already make the criterion O(0.01–1) at a
+    // solution (`CollocationNlp::objective_scale` stays 1).
+    let nlp = CollocationNlp::new(t, x0)?;
     Ok((nlp, greport))
 }
 
@@ -494,22 +490,7 @@ fn solve_one_mesh(
     });
     if high && matches!(settings.guess, GuessSource::Default) {
         let mut first = settings.clone();
-        for t in &mut first.criterion.terms {
-            if matches!(t.kind.as_str(), "activation" | "stress") {
-                t.exponent = t.exponent.map(|p| p.min(CONTINUATION_EXPONENT));
-                // Keep the term normalised as the presets do (weight 1/(18·0.3^p)).
-                t.weight *= 0.3f64.powf(
-                    settings
-                        .criterion
-                        .terms
-                        .iter()
-                        .find(|u| u.kind == t.kind)
-                        .and_then(|u| u.exponent)
-                        .unwrap_or(CONTINUATION_EXPONENT)
-                        - CONTINUATION_EXPONENT,
-                );
-            }
-        }
+        first.criterion = continuation_criterion(&settings.criterion);
         let stage1 = {
             let mut forward = |it: &IterationInfo| progress.as_mut().map(|p| p(it)).unwrap_or(true);
             solve_with_terms(
@@ -544,6 +525,27 @@ fn solve_one_mesh(
     }
     let terms = settings.criterion.build(Some(&lookup))?;
     solve_with_terms(sys, terms, settings, reference, progress)
+}
+
+/// The criterion of an exponent homotopy's first stage: every activation and stress term's
+/// exponent lowered to at most [`CONTINUATION_EXPONENT`], each term reweighted from its own
+/// exponent with the presets' normalisation (`criteria::config::reweight_for_exponent`), so
+/// that it stays O(1); other terms unchanged.
+pub fn continuation_criterion(
+    criterion: &crate::criteria::CriterionConfig,
+) -> crate::criteria::CriterionConfig {
+    let mut first = criterion.clone();
+    for t in &mut first.terms {
+        if !matches!(t.kind.as_str(), "activation" | "stress") {
+            continue;
+        }
+        if let Some(p) = t.exponent {
+            let lowered = p.min(CONTINUATION_EXPONENT);
+            t.weight = crate::criteria::config::reweight_for_exponent(t.weight, p, lowered);
+            t.exponent = Some(lowered);
+        }
+    }
+    first
 }
 
 /// The first stage of an exponent homotopy.
@@ -611,4 +613,45 @@ pub fn solve_with_terms(
         continuation: None,
         stages: Vec::new(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::criteria::{CriterionConfig, TermConfig};
+
+    fn power_term(kind: &str, weight: f64, p: f64) -> TermConfig {
+        TermConfig {
+            kind: kind.into(),
+            weight,
+            exponent: Some(p),
+            reference_moment: None,
+            channels: None,
+        }
+    }
+
+    /// Each term of the homotopy's first stage is reweighted from its own exponent — not from
+    /// that of the first term of its kind (the bug this replaces: a criterion with a^10 and a^2
+    /// gave the a^2 term the a^10 term's factor 0.3^7).
+    #[test]
+    fn continuation_reweights_each_term_from_its_own_exponent() {
+        let mut c = CriterionConfig::preset("ACT", Some(10.0)).unwrap();
+        c.terms.push(power_term("activation", 0.5, 2.0));
+        c.terms.push(power_term("stress", 0.25, 6.0));
+        let first = continuation_criterion(&c);
+        let w10 = c.terms[0].weight;
+        assert_eq!(first.terms[0].exponent, Some(CONTINUATION_EXPONENT));
+        assert!((first.terms[0].weight - w10 * 0.3f64.powi(7)).abs() <= 1e-15 * w10);
+        // The normalisation at the lowered exponent is that of a preset at that exponent.
+        let preset3 = CriterionConfig::preset("ACT", Some(3.0)).unwrap().terms[0].weight;
+        assert!((first.terms[0].weight - preset3).abs() <= 1e-12 * preset3);
+        // A term already at or below the continuation exponent is left as it is.
+        assert_eq!(first.terms[2].exponent, Some(2.0));
+        assert_eq!(first.terms[2].weight, 0.5);
+        // A stress term is reweighted from its own exponent 6.
+        assert_eq!(first.terms[3].exponent, Some(CONTINUATION_EXPONENT));
+        assert!((first.terms[3].weight - 0.25 * 0.3f64.powi(3)).abs() <= 1e-15);
+        // Other terms (the passive-moment penalty) are unchanged.
+        assert_eq!(first.terms[1], c.terms[1]);
+    }
 }

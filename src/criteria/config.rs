@@ -115,6 +115,21 @@ fn passive() -> TermConfig {
 /// derivatives almost everywhere and a solve "succeeds" without optimising anything.
 pub const MAX_EXPONENT: f64 = 100.0;
 
+/// Typical activation or stress the presets normalise their power terms with.
+pub const TYPICAL_LEVEL: f64 = 0.3;
+
+/// Weight that makes an activation or stress term of exponent `p` O(1) at a typical pedaling
+/// solution: `1 / (18 · 0.3^p)` (18 muscles near 30 % activation or stress).
+pub fn power_term_normalisation(p: f64) -> f64 {
+    1.0 / (18.0 * TYPICAL_LEVEL.powf(p))
+}
+
+/// The weight of a power term moved from exponent `from` to exponent `to` with the same
+/// normalisation: `weight · 0.3^(from − to)` (the ratio of [`power_term_normalisation`]s).
+pub fn reweight_for_exponent(weight: f64, from: f64, to: f64) -> f64 {
+    weight * TYPICAL_LEVEL.powf(from - to)
+}
+
 fn check_exponent_cap(field: &str, e: f64) -> Result<(), String> {
     if e > MAX_EXPONENT {
         return Err(format!(
@@ -145,7 +160,7 @@ impl CriterionConfig {
             return Err(format!("exponent must be ≥ 1 (got {p})"));
         }
         check_exponent_cap("--exponent", p)?;
-        let norm = 1.0 / (18.0 * 0.3f64.powf(p));
+        let norm = power_term_normalisation(p);
         let terms = match upper.as_str() {
             "TRACKING" => vec![
                 TermConfig {

@@ -218,7 +218,6 @@ pub fn contraction_hessian(
     let r_vv = -a * f_vv * cos;
     let r_lcap = e2 * x_l * x_lcap;
     let r_capcap = e2 * x_lcap * x_lcap;
-    let _ = (h, fpe);
     [
         [r_aa, r_al, r_av, 0.0],
         [r_al, r_ll, r_lv, r_lcap],
@@ -226,9 +225,6 @@ pub fn contraction_hessian(
         [0.0, r_lcap, 0.0, r_capcap],
     ]
 }
-
-/// Smooth-slack corner width used by the elastic elements (re-exported for tests).
-pub const SLACK_WIDTH: f64 = ELASTIC_SLACK_WIDTH;
 
 #[cfg(test)]
 mod tests {

@@ -80,7 +80,8 @@ impl NlpScalingMethod {
 /// Ipopt prints what it finds to its log: to the console at `print_level >= 4`, or to
 /// `output_file`. Tolerance and verbosity are set with the extra options
 /// `derivative_test_tol`, `derivative_test_perturbation` and `derivative_test_print_all`.
-/// The second-order test needs the exact Hessian, which is not available yet.
+/// Only the first-order test is offered; the exact Hessians are checked by this crate's own
+/// tests and `pedalopt check-derivatives` instead.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DerivativeTest {
     /// No derivative test (Ipopt's default).

@@ -18,15 +18,11 @@
 //!
 //! # Hessian
 //!
-//! Only the limited-memory (L-BFGS) Hessian approximation is supported for now. The adapter
-//! always sets `hessian_approximation limited-memory` and installs a Hessian callback that reports
-//! failure. To add an exact Hessian of the Lagrangian later:
-//! 1. Add optional methods to [`NlpProblem`] (`hessian_structure() -> Option<Vec<(usize, usize)>>`
-//!    for the lower triangle, and `hessian_values(x, new_x, obj_factor, lambda, new_lambda,
-//!    values) -> bool`), with defaults meaning "not available".
-//! 2. In `ipopt.rs`, pass `nele_hess` to `CreateIpoptProblem`, fill the `eval_h` trampoline, and
-//!    stop forcing limited-memory when a structure is provided. The reserved-option check on
-//!    `hessian_approximation` in `IpoptSettings::validate` needs the same change.
+//! Problems that return a structure from [`NlpProblem::hessian_structure`] (the lower triangle
+//! of the Hessian of the Lagrangian) get Ipopt's exact-Hessian mode, with `eval_h` filled by
+//! [`NlpProblem::hessian_values`]; the others, or any problem with
+//! `IpoptSettings::limited_memory`, use the limited-memory (L-BFGS) approximation. The
+//! option `hessian_approximation` itself is reserved (set through the settings).
 //!
 //! # Threads
 //!
