@@ -9,7 +9,8 @@
 
 use pedalopt::commands::solve::default_ipopt;
 use pedalopt::criteria::builtin::PassiveMoments;
-use pedalopt::criteria::{Criterion, CriterionConfig, PointLayout, PointState, WeightedTerm};
+use pedalopt::criteria::{Criterion, CriterionConfig, WeightedTerm};
+use pedalopt::point::{PointLayout, PointState};
 use pedalopt::solve::{GuessSource, SolveSettings, solve_with_terms};
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;

@@ -28,6 +28,7 @@ pub mod ocp;
 pub mod outputs;
 pub mod pathfit;
 pub mod paths;
+pub mod point;
 pub mod reference;
 pub mod shooting;
 pub mod simulate;

@@ -1,9 +1,10 @@
 //! The collocation workflow: build the pedaling DAE for a criterion, transcribe it, make the
 //! initial guess, run Ipopt and turn the result into [`Sample`]s for analysis.
 
-use crate::criteria::{CriterionConfig, PointLayout};
+use crate::criteria::CriterionConfig;
 use crate::nlp::CollocationNlp;
 use crate::ocp::PedalingDae;
+use crate::point::PointLayout;
 use crate::reference::ReferenceSet;
 use crate::simulate::Sample;
 use crate::solver::{IpoptSettings, IterationInfo, SolveReport};
@@ -316,30 +317,10 @@ pub fn samples_from_points(
     x: &[f64],
     period: f64,
 ) -> Vec<Sample> {
-    let nv = layout.n_vars;
-    let nt = layout.n_muscles;
     let mk = |p: usize, t: f64, theta_shift: f64| {
-        let v = &x[p * nv..(p + 1) * nv];
-        let arr7 = |o: usize| {
-            let mut a = [0.0; 7];
-            a.copy_from_slice(&v[o..o + 7]);
-            a
-        };
-        let mut q = arr7(layout.q);
-        q[0] += theta_shift;
-        let mut lambda = [0.0; 4];
-        lambda.copy_from_slice(&v[layout.lambda..layout.lambda + 4]);
-        Sample {
-            time: t,
-            q,
-            v: arr7(layout.v),
-            acc: arr7(layout.acc),
-            lambda,
-            excitation: v[layout.excitation..layout.excitation + nt].to_vec(),
-            activation: v[layout.activation..layout.activation + nt].to_vec(),
-            fibre_length: v[layout.fibre_length..layout.fibre_length + nt].to_vec(),
-            fibre_velocity: v[layout.fibre_velocity..layout.fibre_velocity + nt].to_vec(),
-        }
+        let mut s = layout.unpack(layout.point(x, p), t);
+        s.q[0] += theta_shift;
+        s
     };
     let mut out: Vec<Sample> = times
         .iter()

@@ -276,10 +276,10 @@ pub fn measure(
     let own_trajectory_criterion = SolutionFile::load(dir)
         .ok()
         .filter(|sol| {
-            sol.variables.len() == crate::criteria::PointLayout::new(2 * sys.n_muscles()).n_vars
+            sol.variables.len() == crate::point::PointLayout::new(2 * sys.n_muscles()).n_vars
         })
         .map(|sol| {
-            let layout = crate::criteria::PointLayout::new(2 * sys.n_muscles());
+            let layout = crate::point::PointLayout::new(2 * sys.n_muscles());
             let flat: Vec<f64> = sol.points.iter().flatten().copied().collect();
             let own = crate::solve::samples_from_points(&layout, &sol.times, &flat, sol.period_s);
             problem.score(&own).criterion

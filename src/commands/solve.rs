@@ -52,7 +52,7 @@ impl SolutionFile {
         kind: &str,
         model: &str,
     ) -> SolutionFile {
-        let layout = crate::criteria::PointLayout::new(2 * sys.n_muscles());
+        let layout = crate::point::PointLayout::new(2 * sys.n_muscles());
         let t0 = samples[0].time;
         let turns =
             (samples[0].q[0] / (2.0 * std::f64::consts::PI)).floor() * 2.0 * std::f64::consts::PI;
@@ -60,20 +60,8 @@ impl SolutionFile {
         let mut points = Vec::with_capacity(n);
         for s in &samples[..n] {
             let d = crate::analysis::derive(sys, s);
-            let mut x = vec![0.0; layout.n_vars];
-            x[layout.q..layout.q + 7].copy_from_slice(&s.q);
+            let mut x = layout.pack(s, &d.net_moment);
             x[layout.q] -= turns;
-            x[layout.v..layout.v + 7].copy_from_slice(&s.v);
-            x[layout.acc..layout.acc + 7].copy_from_slice(&s.acc);
-            x[layout.lambda..layout.lambda + 4].copy_from_slice(&s.lambda);
-            for l in 0..2 {
-                x[layout.tau + 3 * l..layout.tau + 3 * l + 3].copy_from_slice(&d.net_moment[l]);
-            }
-            let nt = layout.n_muscles;
-            x[layout.activation..layout.activation + nt].copy_from_slice(&s.activation);
-            x[layout.fibre_length..layout.fibre_length + nt].copy_from_slice(&s.fibre_length);
-            x[layout.fibre_velocity..layout.fibre_velocity + nt].copy_from_slice(&s.fibre_velocity);
-            x[layout.excitation..layout.excitation + nt].copy_from_slice(&s.excitation);
             points.push(x);
         }
         let dae_names = crate::ocp::variable_names(sys);

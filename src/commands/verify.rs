@@ -3,7 +3,7 @@
 //! from the solution (crank angle, pedal angles, activations).
 
 use super::solve::SolutionFile;
-use crate::criteria::PointLayout;
+use crate::point::PointLayout;
 use crate::simulate::{Excitation, InitialState, IntegratorSettings, SimulationOptions, simulate};
 use serde::Serialize;
 use std::path::Path;

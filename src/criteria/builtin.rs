@@ -1,11 +1,11 @@
 //! The built-in criterion terms (see the table in the module above).
 
-use super::{
-    Criterion, LocalHessian, PointLayout, PointState, all_pairs, length_psi_derivative,
-    muscle_psi_dependencies, psi_column,
-};
+use super::{Criterion, LocalHessian, all_pairs};
 use crate::muscle::contraction::tendon_force_rate;
 use crate::muscle::energetics::{self, EnergeticsInput};
+use crate::point::{
+    PointLayout, PointState, length_psi_derivative, muscle_psi_dependencies, psi_column,
+};
 use crate::skeleton::JOINT_MAP;
 use crate::skeleton::kinematics::pedal;
 use crate::system::System;

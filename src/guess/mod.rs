@@ -12,10 +12,10 @@
 //! velocities and activation rates follow by periodic central differences, and excitations
 //! invert the activation dynamics.
 
-use crate::criteria::PointLayout;
 use crate::muscle::activation::excitation_for_rate;
 use crate::muscle::contraction;
 use crate::muscle::curves::{force_length, force_velocity, long_fibre_factor, quadratic_elastic};
+use crate::point::PointLayout;
 use crate::reference::{Channel, ReferenceSet};
 use crate::skeleton::dynamics::inverse_dynamics;
 use crate::skeleton::kinematics::{

@@ -10,8 +10,9 @@
 //! - the power integrand over θ̇; the criterion terms' own pairs.
 
 use super::{PedalingDae, rows};
-use crate::criteria::{LocalHessian, PointState, all_pairs, length_psi_derivative, psi_column};
+use crate::criteria::{LocalHessian, all_pairs};
 use crate::muscle::hessian::{contraction_hessian, tendon_force_hessian};
+use crate::point::{PointState, length_psi_derivative, psi_column};
 use crate::skeleton::hessian::{crank_hessian, leg_hessian, loop_closure_hessian};
 use crate::skeleton::{JOINT_MAP, Leg, leg_angles};
 use std::cell::RefCell;

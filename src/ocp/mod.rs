@@ -1,18 +1,8 @@
 //! The pedaling optimal control problem as a [`Dae`] for the collocation transcription.
 //!
-//! # Point variables (`n_v = 31 + 8n`, n = muscles per leg; 103 for the standard model)
-//!
-//! | offset | block | size | meaning |
-//! |---|---|---|---|
-//! | 0  | `q`   | 7  | θ, ψ_thigh,shank,foot right, ψ_thigh,shank,foot left [rad] |
-//! | 7  | `v`   | 7  | their rates [rad/s] |
-//! | 14 | `acc` | 7  | their accelerations [rad/s²] |
-//! | 21 | `λ`   | 4  | force of each pedal on its foot, R x, R y, L x, L y [N] |
-//! | 25 | `τ`   | 6  | net joint moments R hip, knee, ankle, L hip, knee, ankle [N m] |
-//! | 31 | `a`   | 2n | activations |
-//! | 31+2n | `l̃` | 2n | normalised fibre lengths |
-//! | 31+4n | `ṽ` | 2n | normalised fibre velocities [L_opt/s] |
-//! | 31+6n | `u` | 2n | excitations (controls) |
+//! # Point variables
+//! The layout of [`crate::point`] (`n_v = 31 + 8n`; 103 for the standard model), with the
+//! mesh's node and midpoint points as described there.
 //!
 //! # Differential states (defects), in order (`6 + 4n`)
 //! θ, ψ_foot,R, ψ_foot,L (ḟ = their rates); their rates (ḟ = accelerations); `a` (ḟ =
@@ -46,8 +36,9 @@
 
 mod hessian;
 
-use crate::criteria::{PointLayout, PointState, WeightedTerm, muscle_psi_dependencies, psi_column};
+use crate::criteria::WeightedTerm;
 use crate::muscle::activation::activation_rate;
+use crate::point::{PointLayout, PointState, muscle_psi_dependencies, psi_column};
 use crate::skeleton::dynamics::{crank_residual, leg_residual};
 use crate::skeleton::kinematics::loop_closure;
 use crate::skeleton::{JOINT_MAP, Leg, leg_angles};
@@ -219,9 +210,9 @@ impl PedalingDae {
     }
 
     /// Evaluate the skeleton and muscles at one point: everything the path constraints and
-    /// the criteria need (see [`crate::criteria::point_state`]).
+    /// the criteria need (see [`crate::point::point_state`]).
     fn point_state<'a>(&'a self, x: &'a [f64]) -> PointState<'a> {
-        crate::criteria::point_state(&self.system, &self.layout, x)
+        crate::point::point_state(&self.system, &self.layout, x)
     }
 
     /// Path constraint values and their Jacobian entries (emitted in the pattern's order).
@@ -336,7 +327,7 @@ impl PedalingDae {
                     val -= path.moment_arm[j] * ev.tendon_force;
                     for k in 0..3 {
                         // d(r_j F)/dψ_k = r_j' B[j][k] F + r_j dF/dL ∂L/∂ψ_k
-                        let dl = crate::criteria::length_psi_derivative(path, k);
+                        let dl = crate::point::length_psi_derivative(path, k);
                         dpsi[k] -=
                             path.moment_arm_derivative[j] * JOINT_MAP[j][k] * ev.tendon_force
                                 + path.moment_arm[j] * ev.d_tendon_force[1] * dl;
@@ -370,7 +361,7 @@ impl PedalingDae {
                 jac.e(
                     r,
                     psi_column(l, li, k),
-                    ev.d_residual[3] * crate::criteria::length_psi_derivative(&ps.paths[li][m], k),
+                    ev.d_residual[3] * crate::point::length_psi_derivative(&ps.paths[li][m], k),
                 );
             }
         }

@@ -5,7 +5,8 @@ use super::params::BlockParameters;
 use crate::annealing::Bounds;
 use crate::criteria::builtin::PassiveMoments;
 use crate::criteria::config::PASSIVE_REFERENCE_MOMENT;
-use crate::criteria::{Criterion, CriterionConfig, PointLayout, WeightedTerm};
+use crate::criteria::{Criterion, CriterionConfig, WeightedTerm};
+use crate::point::PointLayout;
 use crate::reference::{Channel, ReferenceSet};
 use crate::simulate::{
     Excitation, ForwardModel, IntegratorSettings, Sample, SimulationOptions, SimulationResult,
@@ -108,14 +109,9 @@ pub struct Evaluation {
 /// The point-variable vector (layout of [`PointLayout`]) of a simulated sample, with τ the net
 /// joint moments (muscle + passive) the simulator applied.
 pub fn point_vector(system: &System, layout: &PointLayout, s: &Sample) -> Vec<f64> {
-    let mut x = vec![0.0; layout.n_vars];
-    x[layout.q..layout.q + 7].copy_from_slice(&s.q);
-    x[layout.v..layout.v + 7].copy_from_slice(&s.v);
-    x[layout.acc..layout.acc + 7].copy_from_slice(&s.acc);
-    x[layout.lambda..layout.lambda + 4].copy_from_slice(&s.lambda);
     let n = system.n_muscles();
+    let mut tau = [[0.0; 3]; 2];
     for leg in Leg::BOTH {
-        let l = leg as usize;
         let beta = system.skeleton.joint_angles(&leg_angles(&s.q, leg));
         let paths = system.paths(&beta);
         let forces: Vec<f64> = (0..n)
@@ -132,15 +128,9 @@ pub fn point_vector(system: &System, layout: &PointLayout, s: &Sample) -> Vec<f6
                     .tendon_force
             })
             .collect();
-        let tau = system.joint_moments(&beta, &paths, &forces, true).net;
-        x[layout.tau + 3 * l..layout.tau + 3 * l + 3].copy_from_slice(&tau);
+        tau[leg as usize] = system.joint_moments(&beta, &paths, &forces, true).net;
     }
-    let nt = layout.n_muscles;
-    x[layout.activation..layout.activation + nt].copy_from_slice(&s.activation);
-    x[layout.fibre_length..layout.fibre_length + nt].copy_from_slice(&s.fibre_length);
-    x[layout.fibre_velocity..layout.fibre_velocity + nt].copy_from_slice(&s.fibre_velocity);
-    x[layout.excitation..layout.excitation + nt].copy_from_slice(&s.excitation);
-    x
+    layout.pack(s, &tau)
 }
 
 /// Trapezoidal time integrals of each term's integrand over the samples.
@@ -158,7 +148,7 @@ pub fn criterion_integrals(
         .iter()
         .map(|s| {
             let x = point_vector(system, &layout, s);
-            let ps = crate::criteria::point_state(system, &layout, &x);
+            let ps = crate::point::point_state(system, &layout, &x);
             terms
                 .iter()
                 .zip(grads.iter_mut())
