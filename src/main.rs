@@ -66,7 +66,7 @@ enum Command {
     Solve {
         model: PathBuf,
         /// TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file.
-        #[arg(long)]
+        #[arg(long, long_help = criterion_long_help())]
         criterion: String,
         /// Exponent of STRESS / ACT (default 10).
         #[arg(long)]
@@ -541,4 +541,12 @@ fn main() {
             std::process::exit(2);
         }
     }
+}
+
+/// `solve --help` for `--criterion`: the presets and the registered term kinds.
+fn criterion_long_help() -> String {
+    format!(
+        "TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file (docs/CRITERIA.md).\n\n{}",
+        pedalopt::criteria::registry::help()
+    )
 }

@@ -379,10 +379,17 @@ pub fn reference_provenance(reference: &ReferenceSet) -> Vec<(String, Option<Str
         .collect()
 }
 
-/// The built-in channels the model tracks by default.
+/// The built-in channels the model tracks by default (TRACKING, and the "average of the
+/// tracked channels" of every report).
 pub const DEFAULT_TRACKED: [Channel; 4] = [
     Channel::PedalForceX,
     Channel::PedalForceY,
     Channel::PedalAngle,
     Channel::CrankTorque,
 ];
+
+/// The names of [`DEFAULT_TRACKED`] (`pedal_force_x`, `pedal_force_y`, `pedal_angle_deg`,
+/// `crank_torque`).
+pub fn default_tracked_names() -> [&'static str; 4] {
+    DEFAULT_TRACKED.map(Channel::name)
+}

@@ -466,7 +466,7 @@ fn solve_one_mesh(
 ) -> Result<SolveOutcome, String> {
     let lookup = |name: &str| tracked_channel(reference, name);
     let high = settings.criterion.terms.iter().any(|t| {
-        matches!(t.kind.as_str(), "activation" | "stress")
+        crate::criteria::registry::is_power_term(&t.kind)
             && t.exponent.unwrap_or(0.0) > CONTINUATION_EXPONENT
     });
     if high && matches!(settings.guess, GuessSource::Default) {
@@ -517,7 +517,7 @@ pub fn continuation_criterion(
 ) -> crate::criteria::CriterionConfig {
     let mut first = criterion.clone();
     for t in &mut first.terms {
-        if !matches!(t.kind.as_str(), "activation" | "stress") {
+        if !crate::criteria::registry::is_power_term(&t.kind) {
             continue;
         }
         if let Some(p) = t.exponent {

@@ -337,15 +337,10 @@ pub fn write_outputs(
         return Err("the final evaluation failed".into());
     };
     let rm: BTreeMap<String, f64> = rmsd.iter().cloned().collect();
-    let tracked: Vec<f64> = [
-        "pedal_force_x",
-        "pedal_force_y",
-        "pedal_angle_deg",
-        "crank_torque",
-    ]
-    .iter()
-    .filter_map(|k| rm.get(*k).copied())
-    .collect();
+    let tracked: Vec<f64> = crate::outputs::default_tracked_names()
+        .iter()
+        .filter_map(|k| rm.get(*k).copied())
+        .collect();
     let best_result = &outcome.result.runs[outcome.result.best_run].result;
     let evaluations: u64 = outcome
         .result

@@ -416,15 +416,7 @@ pub fn markdown_table(columns: &[(&str, &Measured)], criterion: &CriterionConfig
         let v: Vec<f64> = m
             .rmsd
             .iter()
-            .filter(|(k, _)| {
-                [
-                    "pedal_force_x",
-                    "pedal_force_y",
-                    "pedal_angle_deg",
-                    "crank_torque",
-                ]
-                .contains(&k.as_str())
-            })
+            .filter(|(k, _)| crate::outputs::default_tracked_names().contains(&k.as_str()))
             .map(|(_, v)| *v)
             .collect();
         format!("{:.3}", v.iter().sum::<f64>() / v.len().max(1) as f64)

@@ -590,15 +590,10 @@ pub fn write_outputs(
     crate::io::json::write_json_pretty(out.join("solution.json"), &sol)
         .map_err(|e| e.to_string())?;
     let rm: BTreeMap<String, f64> = rmsd.iter().cloned().collect();
-    let tracked: Vec<f64> = [
-        "pedal_force_x",
-        "pedal_force_y",
-        "pedal_angle_deg",
-        "crank_torque",
-    ]
-    .iter()
-    .filter_map(|k| rm.get(*k).copied())
-    .collect();
+    let tracked: Vec<f64> = crate::outputs::default_tracked_names()
+        .iter()
+        .filter_map(|k| rm.get(*k).copied())
+        .collect();
     let summary = SolveSummary {
         format_version: crate::outputs::SUMMARY_FORMAT_VERSION,
         tool: super::tool_version(),

@@ -1,5 +1,8 @@
-//! The built-in criterion terms (see the table in the module above).
+//! The built-in criterion terms (see the table in the module above) and their registry
+//! entries ([`BUILT_IN`]): a new built-in term is its type, its `Criterion` impl and one
+//! [`TermKind`] in the list below, all in this file, plus its test in `builtin_tests.rs`.
 
+use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
 use crate::muscle::contraction::tendon_force_rate;
 use crate::muscle::energetics::{self, EnergeticsInput};
@@ -10,6 +13,135 @@ use crate::skeleton::JOINT_MAP;
 use crate::skeleton::kinematics::pedal;
 use crate::system::System;
 use std::sync::Arc;
+
+/// Every built-in term kind, in documentation order (the table of `docs/CRITERIA.md`).
+pub const BUILT_IN: &[TermKind] = &[
+    TermKind {
+        name: "activation",
+        integrand: "(1/T) Σ_i a_i^p",
+        seed_name: "ACT (eq. 6.7)",
+        exponent: true,
+        reference_moment: false,
+        channels: false,
+        build: |c| {
+            Ok(Box::new(Activation {
+                exponent: required_exponent(c)?,
+            }))
+        },
+    },
+    TermKind {
+        name: "stress",
+        integrand: "Σ_i (F_i/F_max,i)^p",
+        seed_name: "STRESS (eq. 6.6)",
+        exponent: true,
+        reference_moment: false,
+        channels: false,
+        build: |c| {
+            Ok(Box::new(Stress {
+                exponent: required_exponent(c)?,
+            }))
+        },
+    },
+    TermKind {
+        name: "metabolic",
+        integrand: "Σ_i Ė_i (smoothed Umberger 2003) [W]",
+        seed_name: "ENERGY (eq. 6.3)",
+        exponent: false,
+        reference_moment: false,
+        channels: false,
+        build: |_| Ok(Box::new(Metabolic)),
+    },
+    TermKind {
+        name: "crank_speed_deviation",
+        integrand: "(ω − ω_avg)²",
+        seed_name: "SMOOTH term (eq. 6.4)",
+        exponent: false,
+        reference_moment: false,
+        channels: false,
+        build: |_| Ok(Box::new(CrankSpeedDeviation)),
+    },
+    TermKind {
+        name: "force_rate",
+        integrand: "Σ_i (Ḟ_i/F_max,i)²",
+        seed_name: "FDOT (eq. 6.5)",
+        exponent: false,
+        reference_moment: false,
+        channels: false,
+        build: |_| Ok(Box::new(ForceRate)),
+    },
+    TermKind {
+        name: "passive_moments",
+        integrand: "(1/T) Σ_legs,joints (M_pass/M_ref)², M_ref default 10 N m",
+        seed_name: "pen4 (eq. 6.1)",
+        exponent: false,
+        reference_moment: true,
+        channels: false,
+        build: |c| {
+            let r = c
+                .config
+                .reference_moment
+                .unwrap_or(PASSIVE_REFERENCE_MOMENT);
+            if !(r.is_finite() && r > 0.0) {
+                return Err(format!(
+                    "{} must be positive (got {r})",
+                    c.field("reference_moment")
+                ));
+            }
+            Ok(Box::new(PassiveMoments { reference: r }))
+        },
+    },
+    TermKind {
+        name: "tracking",
+        integrand: "(1/T) Σ_channels ½ Σ_legs ((sim − ref)/SD)²",
+        seed_name: "TRACKING (eq. 6.2)",
+        exponent: false,
+        reference_moment: false,
+        channels: true,
+        build: build_tracking,
+    },
+];
+
+/// Reference passive moment M_ref of pen4 [N m] (the default of `reference_moment`).
+pub const PASSIVE_REFERENCE_MOMENT: f64 = 10.0;
+
+fn required_exponent(c: &BuildContext) -> Result<f64, String> {
+    let field = c.field("exponent");
+    let e = c
+        .config
+        .exponent
+        .ok_or_else(|| format!("{field} is required for kind {:?}", c.config.kind))?;
+    if !(e.is_finite() && e >= 1.0) {
+        return Err(format!("{field} must be ≥ 1 (got {e})"));
+    }
+    super::config::check_exponent_cap(&field, e)?;
+    Ok(e)
+}
+
+fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, String> {
+    let names = c
+        .config
+        .channels
+        .as_ref()
+        .ok_or_else(|| format!("{} is required for tracking", c.field("channels")))?;
+    if names.is_empty() {
+        return Err(format!(
+            "{} must name at least one channel",
+            c.field("channels")
+        ));
+    }
+    let lookup = c
+        .reference
+        .ok_or_else(|| "tracking needs reference data".to_string())?;
+    let mut channels = Vec::new();
+    for n in names {
+        let (quantity, r) = lookup(n).map_err(|e| format!("{}: {e}", c.field("channels")))?;
+        channels.push(TrackedChannel {
+            quantity,
+            reference: r,
+        });
+    }
+    Ok(Box::new(Tracking { channels }))
+}
 
 /// ACT: `(1/T) Σ_i a_i^p` (Ackermann & van den Bogert 2010; seed eq. 6.7).
 pub struct Activation {
@@ -648,7 +780,7 @@ impl Criterion for Tracking {
         }
         g
     }
-    fn hessian_pairs(&self, s: &System, l: &PointLayout) -> Option<Vec<(usize, usize)>> {
+    fn hessian_pairs(&self, _s: &System, l: &PointLayout) -> Option<Vec<(usize, usize)>> {
         // Every channel must provide second derivatives of its reference.
         if self
             .channels
@@ -657,7 +789,25 @@ impl Criterion for Tracking {
         {
             return None;
         }
-        Some(all_pairs(&self.dependencies(s, l)))
+        // Exactly the pairs `add_hessian` writes: per channel and leg, all pairs of
+        // (θ, λx, λy, ψ3 of that leg, and τ_j of that leg for a joint-moment channel) — the
+        // legs are not coupled, and τ enters only through moment channels.
+        let mut pairs = std::collections::BTreeSet::new();
+        for ch in &self.channels {
+            for leg in 0..2 {
+                let mut vars = vec![
+                    l.q,
+                    l.lambda + 2 * leg,
+                    l.lambda + 2 * leg + 1,
+                    psi_column(l, leg, 2),
+                ];
+                if let TrackedQuantity::JointMoment(j) = ch.quantity {
+                    vars.push(l.tau + 3 * leg + j);
+                }
+                pairs.extend(all_pairs(&vars));
+            }
+        }
+        Some(pairs.into_iter().collect())
     }
     fn add_hessian(&self, p: &PointState, factor: f64, h: &mut LocalHessian) {
         let l = p.layout;
@@ -729,3 +879,7 @@ impl Criterion for Tracking {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "builtin_tests.rs"]
+mod tests;

@@ -19,8 +19,8 @@
 //! channels = ["pedal_force_x", "pedal_force_y", "pedal_angle_deg", "crank_torque"]
 //! ```
 
+use super::WeightedTerm;
 use super::builtin::*;
-use super::{Criterion, WeightedTerm};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -83,8 +83,7 @@ pub const PRESET_NAMES: [&str; 6] = [
 /// primary term normalised to be O(1) at a typical solution (see `docs/CRITERIA.md`, where the
 /// term values measured at the solutions are recorded).
 pub const PASSIVE_WEIGHT: f64 = 1e-2;
-/// Reference passive moment M_ref of pen4 [N m].
-pub const PASSIVE_REFERENCE_MOMENT: f64 = 10.0;
+pub use super::builtin::PASSIVE_REFERENCE_MOMENT;
 /// Weight of the activation² regularisation of TRACKING: the tracking term alone leaves the
 /// muscle redundancy free (many force sharings track equally well), which made Ipopt crawl
 /// (measured: 118 iterations, the objective changing in the fourth digit over the last 90);
@@ -130,7 +129,7 @@ pub fn reweight_for_exponent(weight: f64, from: f64, to: f64) -> f64 {
     weight * TYPICAL_LEVEL.powf(from - to)
 }
 
-fn check_exponent_cap(field: &str, e: f64) -> Result<(), String> {
+pub(crate) fn check_exponent_cap(field: &str, e: f64) -> Result<(), String> {
     if e > MAX_EXPONENT {
         return Err(format!(
             "{field} = {e} exceeds {MAX_EXPONENT}: activations and stresses below 1 raised to it underflow to 0, so the criterion and its derivatives vanish (the seed uses 2, 3 and 10)"
@@ -165,14 +164,9 @@ impl CriterionConfig {
             "TRACKING" => vec![
                 TermConfig {
                     channels: Some(
-                        [
-                            "pedal_force_x",
-                            "pedal_force_y",
-                            "pedal_angle_deg",
-                            "crank_torque",
-                        ]
-                        .map(String::from)
-                        .to_vec(),
+                        crate::outputs::default_tracked_names()
+                            .map(String::from)
+                            .to_vec(),
                     ),
                     ..term("tracking", 1.0, None)
                 },
@@ -235,7 +229,9 @@ impl CriterionConfig {
 
     /// Whether any term tracks reference data.
     pub fn needs_reference(&self) -> bool {
-        self.terms.iter().any(|t| t.kind == "tracking")
+        self.terms
+            .iter()
+            .any(|t| super::registry::needs_reference(&t.kind))
     }
 
     /// Build the terms. `reference` supplies tracked channels by name (required for tracking).
@@ -253,74 +249,11 @@ impl CriterionConfig {
                     t.weight
                 ));
             }
-            let exponent = || -> Result<f64, String> {
-                let e = t.exponent.ok_or_else(|| {
-                    format!("{} is required for kind {:?}", field("exponent"), t.kind)
-                })?;
-                if !(e.is_finite() && e >= 1.0) {
-                    return Err(format!("{} must be ≥ 1 (got {e})", field("exponent")));
-                }
-                check_exponent_cap(&field("exponent"), e)?;
-                Ok(e)
-            };
-            if t.exponent.is_some() && !matches!(t.kind.as_str(), "activation" | "stress") {
-                return Err(format!(
-                    "{} is set, but kind {:?} has no exponent (only activation and stress do)",
-                    field("exponent"),
-                    t.kind
-                ));
-            }
-            let built: Box<dyn Criterion> = match t.kind.as_str() {
-                "activation" => Box::new(Activation {
-                    exponent: exponent()?,
-                }),
-                "stress" => Box::new(Stress {
-                    exponent: exponent()?,
-                }),
-                "metabolic" => Box::new(Metabolic),
-                "crank_speed_deviation" => Box::new(CrankSpeedDeviation),
-                "force_rate" => Box::new(ForceRate),
-                "passive_moments" => {
-                    let r = t.reference_moment.unwrap_or(PASSIVE_REFERENCE_MOMENT);
-                    if !(r.is_finite() && r > 0.0) {
-                        return Err(format!(
-                            "{} must be positive (got {r})",
-                            field("reference_moment")
-                        ));
-                    }
-                    Box::new(PassiveMoments { reference: r })
-                }
-                "tracking" => {
-                    let names = t
-                        .channels
-                        .as_ref()
-                        .ok_or_else(|| format!("{} is required for tracking", field("channels")))?;
-                    if names.is_empty() {
-                        return Err(format!(
-                            "{} must name at least one channel",
-                            field("channels")
-                        ));
-                    }
-                    let lookup =
-                        reference.ok_or_else(|| "tracking needs reference data".to_string())?;
-                    let mut channels = Vec::new();
-                    for n in names {
-                        let (quantity, r) =
-                            lookup(n).map_err(|e| format!("{}: {e}", field("channels")))?;
-                        channels.push(TrackedChannel {
-                            quantity,
-                            reference: r,
-                        });
-                    }
-                    Box::new(Tracking { channels })
-                }
-                other => {
-                    return Err(format!(
-                        "{} {other:?} is not a built-in term (activation, stress, metabolic, crank_speed_deviation, force_rate, passive_moments, tracking)",
-                        field("kind")
-                    ));
-                }
-            };
+            let built = super::registry::build(&super::registry::BuildContext {
+                config: t,
+                index: i,
+                reference,
+            })?;
             out.push(WeightedTerm {
                 weight: t.weight,
                 term: built,

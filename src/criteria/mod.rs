@@ -6,19 +6,14 @@
 //! built-in terms are combined by a [`CriterionConfig`] (TOML, no recompiling); a researcher's
 //! own term is any type implementing the trait (see `examples/custom_criterion.rs`).
 //!
-//! | term (`kind`)            | integrand g                                  | seed name |
-//! |--------------------------|-----------------------------------------------|-----------|
-//! | `activation`             | (1/T) Σ_i a_i^p                               | ACT (eq. 6.7) |
-//! | `stress`                 | Σ_i (F_i/F_max,i)^p                           | STRESS (eq. 6.6) |
-//! | `metabolic`              | Σ_i Ė_i (smoothed Umberger 2003) [W]          | ENERGY (eq. 6.3) |
-//! | `crank_speed_deviation`  | (ω − ω_avg)²                                  | SMOOTH term (eq. 6.4) |
-//! | `force_rate`             | Σ_i (Ḟ_i/F_max,i)²                            | FDOT (eq. 6.5) |
-//! | `passive_moments`        | (1/T) Σ_legs,joints (M_pass/M_ref)²           | pen4 (eq. 6.1) |
-//! | `tracking`               | (1/T) Σ_channels ½ Σ_legs ((sim − ref)/SD)²   | TRACKING (eq. 6.2) |
+//! The term kinds a TOML may name are registered in [`builtin::BUILT_IN`] (see [`registry`]);
+//! their table is in `docs/CRITERIA.md`.
 
 pub mod builtin;
 pub mod channels;
+pub mod check;
 pub mod config;
+pub mod registry;
 
 pub use channels::{CurveReference, tracked_channel};
 pub use config::{CriterionConfig, HessianChoice, TermConfig};
@@ -55,6 +50,9 @@ pub trait Criterion: Send + Sync {
 pub struct LocalHessian {
     n: usize,
     data: Vec<f64>,
+    /// With [`LocalHessian::tracking_writes`]: which entries a term wrote (even a zero), for
+    /// the pattern check of `criteria::check`; `None` in the solve path.
+    written: Option<Vec<bool>>,
 }
 
 impl LocalHessian {
@@ -62,7 +60,20 @@ impl LocalHessian {
         LocalHessian {
             n,
             data: vec![0.0; n * n],
+            written: None,
         }
+    }
+    /// A matrix that also records which entries are written (for pattern checks).
+    pub fn tracking_writes(n: usize) -> Self {
+        LocalHessian {
+            written: Some(vec![false; n * n]),
+            ..LocalHessian::new(n)
+        }
+    }
+    /// Whether (j, k) was written (always false unless made by [`LocalHessian::tracking_writes`]).
+    pub fn was_written(&self, j: usize, k: usize) -> bool {
+        let (r, c) = if j >= k { (j, k) } else { (k, j) };
+        self.written.as_ref().is_some_and(|w| w[r * self.n + c])
     }
     pub fn size(&self) -> usize {
         self.n
@@ -75,6 +86,9 @@ impl LocalHessian {
     pub fn add(&mut self, j: usize, k: usize, v: f64) {
         let (r, c) = if j >= k { (j, k) } else { (k, j) };
         self.data[r * self.n + c] += v;
+        if let Some(w) = &mut self.written {
+            w[r * self.n + c] = true;
+        }
     }
     /// The (j, k) element.
     #[inline]
@@ -92,6 +106,14 @@ impl LocalHessian {
         for a in 0..N {
             for b in a..N {
                 let v = block[a][b];
+                if let Some(w) = &mut self.written {
+                    let (r, c) = if map[a] >= map[b] {
+                        (map[a], map[b])
+                    } else {
+                        (map[b], map[a])
+                    };
+                    w[r * self.n + c] = true;
+                }
                 if v != 0.0 {
                     if map[a] == map[b] && a != b {
                         self.add(map[a], map[b], 2.0 * factor * v);
