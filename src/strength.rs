@@ -16,6 +16,11 @@ use serde::Serialize;
 /// dorsiflexion/plantarflexion.
 pub type JointStrength = [[f64; 2]; 3];
 
+/// Posture at which the one-joint torque–angle curves are taken, the other joints held there
+/// (hip, knee, ankle) [deg]: `pedalopt torque-angle` draws them, and `split-model` compares
+/// them (`crate::split::PostureSet::Curves`).
+pub const HOLD_POSTURE_DEG: [f64; 3] = [60.0, 75.0, 0.0];
+
 /// Isometric tendon force of every muscle at full activation and joint angles β [N].
 pub fn isometric_forces(sys: &System, beta: &[f64; 3], activation: f64) -> Vec<f64> {
     sys.model

@@ -7,8 +7,7 @@ use crate::strength::{StrengthGrid, joint_strength};
 use serde::Serialize;
 use std::path::Path;
 
-/// Posture at which the one-joint curves are drawn (other joints held) [deg].
-pub const HOLD_POSTURE_DEG: [f64; 3] = [60.0, 75.0, 0.0];
+pub use crate::strength::HOLD_POSTURE_DEG;
 
 /// Literature values for comparison (adult males), as N m per kg body mass ranges.
 /// Knee: Šarabon, Kozinc & Perman 2021, Front. Physiol. 12:767941 (meta-analysis of isometric

@@ -85,8 +85,7 @@ pub const SEED_RMS_NM: [(&str, &str, Option<f64>); 6] = [
     ("GAST", "ankle plantarflexion", Some(3.56)),
 ];
 
-/// Posture at which the one-joint comparison curves are taken (as `pedalopt torque-angle`).
-pub const HOLD_POSTURE_DEG: [f64; 3] = crate::commands::torque_angle::HOLD_POSTURE_DEG;
+pub use crate::strength::HOLD_POSTURE_DEG;
 
 /// Action index of a torque `t` about joint `j` (t > 0: positive direction).
 #[inline]
