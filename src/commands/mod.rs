@@ -13,6 +13,8 @@ pub mod split_model;
 pub mod torque_angle;
 pub mod verify;
 
+pub use crate::io::result_dir::tool_version;
+
 use crate::model::Model;
 use crate::system::System;
 use std::path::Path;
@@ -28,9 +30,4 @@ pub fn load_system(path: &Path) -> Result<System, String> {
 pub fn create_dir(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir)
         .map_err(|e| format!("cannot create output directory {}: {e}", dir.display()))
-}
-
-/// Name and version of this build, recorded in every summary.
-pub fn tool_version() -> String {
-    format!("pedalopt {}", env!("CARGO_PKG_VERSION"))
 }

@@ -11,7 +11,7 @@
 //!   written to a temporary sibling and renamed into place.
 //! - [`Provenance`]: what every result records about how it was made — the model by absolute
 //!   path and by a content hash ([`hash_file`], FNV-1a 64 of the file's bytes), the criterion,
-//!   the settings and the tool version.
+//!   the settings and the tool version ([`tool_version`]).
 //! - [`check_model`]: what every command that reads a result does before using it with a
 //!   model: compare the model file's hash with the recorded one and refuse a mismatch, naming
 //!   both files. Results written before hashes were recorded (no `provenance`) are accepted
@@ -51,6 +51,12 @@ pub fn canonical_target(path: &Path) -> PathBuf {
     }
 }
 
+/// Name and version of this build, recorded in every summary ([`Provenance::tool`]) and in
+/// the files and reports the commands write.
+pub fn tool_version() -> String {
+    format!("pedalopt {}", env!("CARGO_PKG_VERSION"))
+}
+
 /// How a result was made, recorded in its `solution.json` and `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
@@ -80,7 +86,7 @@ impl Provenance {
             model_hash: hash_file(model)?,
             criterion: criterion.map(String::from),
             settings,
-            tool: crate::commands::tool_version(),
+            tool: tool_version(),
         })
     }
 }
