@@ -29,6 +29,7 @@ pub mod outputs;
 pub mod pathfit;
 pub mod paths;
 pub mod reference;
+pub mod reference_moments;
 pub mod shooting;
 pub mod simulate;
 pub mod skeleton;

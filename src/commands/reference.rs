@@ -13,7 +13,7 @@ pub fn run(model: &Path, out: &Path, force: bool) -> Result<i32, String> {
     let result_dir = crate::io::result_dir::ResultDir::prepare(out, force, "--out")?;
     let target = out;
     let out = result_dir.path();
-    let reference = crate::studies::reference_moments::reference_with_moments(&sys)?;
+    let reference = crate::reference_moments::reference_with_moments(&sys)?;
     let mut table = Table::new();
     table
         .push_comment(format!(

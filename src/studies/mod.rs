@@ -1,6 +1,8 @@
-//! Study One and Study Two of the seed (Chapters 6–7) end to end, and the tracking reference.
+//! Study One and Study Two of the seed (Chapters 6–7) end to end. The tracking reference with
+//! the joint moments they use is [`crate::reference_moments`] (re-exported here under its
+//! earlier path).
 
-pub mod reference_moments;
+pub use crate::reference_moments;
 pub mod report;
 pub mod study_one;
 pub mod study_two;

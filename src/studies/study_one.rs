@@ -82,7 +82,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
     crate::commands::solve::check_nodes_capped(o.nodes)?;
     let sys = crate::commands::load_system(&o.model)?;
-    let reference = super::reference_moments::reference_with_moments(&sys)?;
+    let reference = crate::reference_moments::reference_with_moments(&sys)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;

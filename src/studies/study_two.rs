@@ -65,7 +65,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
     for (label, path) in &o.models {
         eprintln!("study two: solving ACT10 on {label} ({})", path.display());
         let sys = crate::commands::load_system(path)?;
-        let reference = super::reference_moments::reference_with_moments(&sys)?;
+        let reference = crate::reference_moments::reference_with_moments(&sys)?;
         muscle_lists.push(sys.model.muscles.iter().map(|m| m.name.clone()).collect());
         runs.push(run_solve(
             &sys,

@@ -16,6 +16,10 @@
 //!   `SD_M = √((∂M/∂F_x SD_x)² + (∂M/∂F_y SD_y)² + (∂M/∂φ SD_φ)²)`. ∂M/∂F is exact (the moments
 //!   are linear in the force); ∂M/∂φ is a central difference of the inverse dynamics in the
 //!   pedal-angle offset (step 0.01°), data preprocessing only — never used by an optimiser.
+//!
+//! A layer above [`crate::reference`] (the data alone) and [`crate::guess`] (the reference
+//! foot profile and kinematics used here), below [`crate::commands`] (`pedalopt reference`)
+//! and [`crate::studies`], which both use it.
 
 use crate::reference::{Channel, ReferenceSet, SampledChannel};
 use crate::skeleton::Leg;
