@@ -122,6 +122,10 @@ pub fn derived_joint_moments(
             );
         }
     }
+    // `src/studies/reference_moments.rs` below is this file's path before it moved out of
+    // `studies`; the text is kept so that the move leaves every output byte-identical (it
+    // goes into `pedalopt reference` and the study reports). Update it with a change that may
+    // alter those outputs.
     let desc = format!(
         "derived: net joint moment by inverse dynamics through model {:?} from the mean pedal forces and the mean pedal angle (+13 deg), crank at a constant {} rpm (the data's cadence is not stated); SD by first-order propagation of the F_x, F_y and pedal-angle SDs assumed uncorrelated (src/studies/reference_moments.rs)",
         sys.model.name, sys.model.task.cadence_rpm
