@@ -18,8 +18,8 @@
 //!   pedal-angle offset (step 0.01°), data preprocessing only — never used by an optimiser.
 //!
 //! A layer above [`crate::reference`] (the data alone) and [`crate::guess`] (the reference
-//! foot profile and kinematics used here), below [`crate::commands`] (`pedalopt reference`)
-//! and [`crate::studies`], which both use it.
+//! foot profile and kinematics used here), below `commands` (`pedalopt reference`)
+//! and `studies`, which both use it.
 
 use crate::reference::{Channel, ReferenceSet, SampledChannel};
 use crate::skeleton::Leg;
