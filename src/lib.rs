@@ -30,6 +30,7 @@ pub mod pathfit;
 pub mod paths;
 pub mod point;
 pub mod reference;
+pub mod reference_moments;
 pub mod shooting;
 pub mod simulate;
 pub mod skeleton;
