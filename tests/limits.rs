@@ -128,7 +128,9 @@ fn criterion_exponents() {
     );
     let e = file("metabolic", "exponent = 3").unwrap_err();
     assert!(
-        e.contains("term[0].exponent") && e.contains("metabolic") && e.contains("no exponent"),
+        e.contains("term[0].exponent")
+            && e.contains("metabolic")
+            && e.contains("does not take it (only activation, stress do)"),
         "{e}"
     );
     assert!(file("metabolic", "").is_ok() && file("activation", "exponent = 3").is_ok());

@@ -5,9 +5,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::AnnealState;
 use super::error::AnnealError;
 use super::settings::{AnnealSettings, Bounds};
+use super::state::AnnealState;
 
 /// Version of the checkpoint layout; bumped on incompatible changes.
 pub const CHECKPOINT_FORMAT: u32 = 1;

@@ -113,10 +113,10 @@ mod multistart;
 mod result;
 mod rng;
 mod settings;
+mod state;
 
 pub use annealer::{AnnealRun, Annealer, CheckpointSink, ProgressCallback, anneal};
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint};
-pub use engine::AnnealState;
 pub use error::AnnealError;
 pub use multistart::{
     MultiStart, MultiStartResult, RunPhase, RunSummary, initial_run_seed, refine_run_seed,
@@ -127,3 +127,4 @@ pub use result::{
 };
 pub use rng::derive_seed;
 pub use settings::{AnnealSettings, Bounds, MAX_BATCH_SIZE};
+pub use state::AnnealState;

@@ -109,20 +109,26 @@ pub fn build(ctx: &BuildContext) -> Result<Box<dyn Criterion>, String> {
             names()
         )
     })?;
-    let unused = [
-        ("exponent", t.exponent.is_some() && !kind.exponent),
-        (
-            "reference_moment",
-            t.reference_moment.is_some() && !kind.reference_moment,
-        ),
-        ("channels", t.channels.is_some() && !kind.channels),
+    type Takes = fn(&TermKind) -> bool;
+    let optional: [(&str, bool, Takes); 3] = [
+        ("exponent", t.exponent.is_some(), |k| k.exponent),
+        ("reference_moment", t.reference_moment.is_some(), |k| {
+            k.reference_moment
+        }),
+        ("channels", t.channels.is_some(), |k| k.channels),
     ];
-    for (field, set_but_unused) in unused {
-        if set_but_unused {
+    for (field, set, takes) in optional {
+        if set && !takes(kind) {
+            let takers: Vec<&str> = kinds()
+                .iter()
+                .filter(|k| takes(k))
+                .map(|k| k.name)
+                .collect();
             return Err(format!(
-                "{} is set, but kind {:?} does not take it",
+                "{} is set, but kind {:?} does not take it (only {} do)",
                 ctx.field(field),
-                t.kind
+                t.kind,
+                takers.join(", ")
             ));
         }
     }
