@@ -1,6 +1,9 @@
 //! The built-in criterion terms (see the table in the module above) and their registry
 //! entries ([`BUILT_IN`]): a new built-in term is its type, its `Criterion` impl and one
 //! [`TermKind`] in the list below, all in this file, plus its test in `builtin_tests.rs`.
+//!
+//! (Longer than 800 lines on purpose: the terms and their registry entries stay in one file so
+//! that adding a term touches one file; each term is a self-contained block.)
 
 use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
