@@ -32,24 +32,7 @@ enum Command {
         dry_run: bool,
     },
     /// Forward-simulate the model under an excitation file.
-    Simulate {
-        model: PathBuf,
-        #[arg(long)]
-        excitations: PathBuf,
-        #[arg(long, default_value_t = 4)]
-        revolutions: usize,
-        #[arg(long)]
-        out: PathBuf,
-        /// Relative tolerance of the integrator (absolute = rtol / 100).
-        #[arg(long, default_value_t = 1e-6)]
-        rtol: f64,
-        /// Replace an existing result directory --out.
-        #[arg(long)]
-        force: bool,
-        /// Allow more than 200 revolutions.
-        #[arg(long)]
-        allow_large: bool,
-    },
+    Simulate(commands::simulate::SimulateArgs),
     /// Isometric joint torque–angle relations at full activation.
     TorqueAngle {
         model: PathBuf,
@@ -63,53 +46,7 @@ enum Command {
         force: bool,
     },
     /// Solve one periodic revolution by direct collocation.
-    Solve {
-        model: PathBuf,
-        /// TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file.
-        #[arg(long, long_help = criterion_long_help())]
-        criterion: String,
-        /// Exponent of STRESS / ACT (default 10).
-        #[arg(long)]
-        exponent: Option<f64>,
-        /// Mesh intervals.
-        #[arg(long, default_value_t = 100)]
-        nodes: usize,
-        #[arg(long, default_value = "hermite-simpson")]
-        scheme: Scheme,
-        /// Warm start: a result directory (or its solution.json).
-        #[arg(long)]
-        guess: Option<PathBuf>,
-        #[arg(long)]
-        out: PathBuf,
-        /// Ipopt's convergence tolerance (see `DEFAULT_TOL` in the docs: 1e-6 leaves the
-        /// optimum biased by the barrier).
-        #[arg(long, default_value_t = pedalopt::commands::solve::DEFAULT_TOL)]
-        tol: f64,
-        #[arg(long, default_value_t = 3000)]
-        max_iter: u32,
-        /// Reference data CSV (default: the compiled-in Park & Caldwell data).
-        #[arg(long)]
-        reference: Option<PathBuf>,
-        /// MUMPS ordering: scotch (default: nested dissection, single-threaded, about 2x
-        /// faster here), amf or amd (the older choices). All three are bit-reproducible.
-        #[arg(long, default_value = "scotch")]
-        ordering: pedalopt::commands::solve::Ordering,
-        /// Coarser meshes solved first, each warm-starting the next, e.g. 25,50 before
-        /// --nodes 100 (default: 13,50 for 100, 13,25 for 50, 16 for 31; none with --guess).
-        #[arg(long, value_delimiter = ',')]
-        mesh_sequence: Option<Vec<usize>>,
-        /// One cold solve on the final mesh (no mesh sequence).
-        #[arg(long)]
-        no_sequence: bool,
-        #[arg(long)]
-        quiet: bool,
-        /// Replace an existing result directory --out.
-        #[arg(long)]
-        force: bool,
-        /// Allow more than 2000 mesh intervals.
-        #[arg(long)]
-        allow_large: bool,
-    },
+    Solve(commands::solve::SolveArgs),
     /// Check the whole problem's Jacobian and gradient against finite differences.
     CheckDerivatives {
         model: PathBuf,
@@ -165,122 +102,13 @@ enum Command {
         model: Option<PathBuf>,
     },
     /// Forward shooting + simulated annealing of block excitations (cross-check of collocation).
-    Anneal {
-        model: PathBuf,
-        /// TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file.
-        #[arg(long)]
-        criterion: String,
-        /// Exponent of STRESS / ACT (default 10).
-        #[arg(long)]
-        exponent: Option<f64>,
-        /// Seed of the random numbers (same seed + same evaluation budget = same files).
-        #[arg(long)]
-        seed: u64,
-        /// Per run: evaluations (e.g. 500) or wall-clock time (90s, 5m, 1h; not reproducible).
-        #[arg(long)]
-        budget: Option<String>,
-        /// Shooting configuration TOML (`[shooting]`: weights, annealing, multi-start).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Base pattern of the initial guesses (block excitation TOML; default: built-in).
-        #[arg(long)]
-        start: Option<PathBuf>,
-        /// Continue from a protocol checkpoint (anneal.checkpoint.json); when it is the one in
-        /// --out, that result is continued and replaced.
-        #[arg(long)]
-        resume: Option<PathBuf>,
-        #[arg(long)]
-        out: PathBuf,
-        /// Reference data CSV (default: the compiled-in Park & Caldwell data).
-        #[arg(long)]
-        reference: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        #[arg(long)]
-        quiet: bool,
-        /// Replace an existing result directory --out.
-        #[arg(long)]
-        force: bool,
-    },
+    Anneal(commands::anneal::AnnealArgs),
     /// Evaluate two result directories with the same simulator and metrics, side by side.
-    Compare {
-        a: PathBuf,
-        b: PathBuf,
-        /// Criterion to score both with (default: the annealing run's, else from the summaries).
-        #[arg(long)]
-        criterion: Option<String>,
-        #[arg(long)]
-        exponent: Option<f64>,
-        /// Model file (default: the one recorded in dir A).
-        #[arg(long)]
-        model: Option<PathBuf>,
-        /// Markdown output (default: <dir A>/compare.md).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Warm-start collocation from the annealing solution and compare.
-        #[arg(long)]
-        refine: bool,
-        /// Mesh intervals of the --refine solve.
-        #[arg(long, default_value_t = 50)]
-        nodes: usize,
-        #[arg(long)]
-        reference: Option<PathBuf>,
-        /// Replace an existing --out file and --refine directory (<annealing dir>/refined).
-        #[arg(long)]
-        force: bool,
-    },
+    Compare(commands::compare::CompareArgs),
     /// Build a 10-muscle variant: split a biarticular muscle (RECT, HAMS or GAST) into two
     /// uniarticular ones and fit their and the neighbouring uniarticular muscles' F_max, L_opt
     /// and L_slack to the model's isometric torque-angle relations at equal muscle volume.
-    SplitModel {
-        model: PathBuf,
-        /// The biarticular muscle to split: RECT, HAMS or GAST (any two-joint muscle of the model).
-        #[arg(long)]
-        muscle: String,
-        /// Output model file (the fit report goes next to it as <stem>.fit.md).
-        #[arg(long)]
-        out: PathBuf,
-        /// Name of the new model (default: rect10, hams10, gast10).
-        #[arg(long)]
-        name: Option<String>,
-        /// Grid step over the path-fit ranges [deg].
-        #[arg(long, default_value_t = 5.0)]
-        step: f64,
-        /// Report file (default: <out stem>.fit.md).
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Ipopt print level (0 silent).
-        #[arg(long, default_value_t = 0)]
-        print_level: i32,
-        /// Postures compared: `grid` (all postures of the grid, SPEC §4) or `curves` (the
-        /// one-joint curves through hip 60, knee 75, ankle 0 deg, for comparison only).
-        #[arg(long, default_value = "grid")]
-        postures: pedalopt::split::PostureSet,
-        /// Starts of the fit (the first from the heuristic start values, the others perturbed).
-        #[arg(long, default_value_t = 8)]
-        starts: usize,
-        /// Fibre-length limits of the new muscles, `LO,HI` in L_opt (default 0.4,1.5).
-        #[arg(long, value_parser = parse_range)]
-        fibre_range: Option<[f64; 2]>,
-        /// Skip the second fit to the one-joint curves (the like-for-like comparison with the
-        /// seed in the report).
-        #[arg(long)]
-        no_curves_comparison: bool,
-        /// Replace an existing --out model file and report.
-        #[arg(long)]
-        force: bool,
-    },
-}
-
-/// `LO,HI` → [LO, HI].
-fn parse_range(s: &str) -> Result<[f64; 2], String> {
-    let (a, b) = s
-        .split_once(',')
-        .ok_or_else(|| format!("expected LO,HI (got {s:?})"))?;
-    let lo: f64 = a.trim().parse().map_err(|e| format!("{a:?}: {e}"))?;
-    let hi: f64 = b.trim().parse().map_err(|e| format!("{b:?}: {e}"))?;
-    Ok([lo, hi])
+    SplitModel(commands::split_model::SplitModelArgs),
 }
 
 /// Restore the default SIGPIPE action, as command-line tools do: `pedalopt … | head` then ends
@@ -342,64 +170,14 @@ fn main() {
                 })
                 .map_err(|e| e.to_string()),
         },
-        Command::Simulate {
-            model,
-            excitations,
-            revolutions,
-            out,
-            rtol,
-            force,
-            allow_large,
-        } => commands::simulate::run(&commands::simulate::SimulateArgs {
-            model,
-            excitations,
-            revolutions,
-            out,
-            rtol,
-            force,
-            allow_large,
-        }),
+        Command::Simulate(args) => commands::simulate::run(&args),
         Command::TorqueAngle {
             model,
             out,
             step,
             force,
         } => commands::torque_angle::run(&model, &out, step, force),
-        Command::Solve {
-            model,
-            criterion,
-            exponent,
-            nodes,
-            scheme,
-            guess,
-            out,
-            tol,
-            max_iter,
-            reference,
-            ordering,
-            mesh_sequence,
-            no_sequence,
-            quiet,
-            force,
-            allow_large,
-        } => commands::solve::run(&commands::solve::SolveArgs {
-            model,
-            criterion,
-            exponent,
-            nodes,
-            scheme,
-            guess,
-            out,
-            tol,
-            max_iter,
-            quiet,
-            reference,
-            ordering,
-            mesh_sequence,
-            no_sequence,
-            force,
-            allow_large,
-        }),
+        Command::Solve(args) => commands::solve::run(&args),
         Command::CheckDerivatives {
             model,
             criterion,
@@ -454,85 +232,9 @@ fn main() {
             other => Err(format!("unknown study {other:?} (one or two)")),
         },
         Command::Verify { solution, model } => commands::verify::run(&solution, model.as_deref()),
-        Command::SplitModel {
-            model,
-            muscle,
-            out,
-            name,
-            step,
-            report,
-            print_level,
-            postures,
-            starts,
-            fibre_range,
-            no_curves_comparison,
-            force,
-        } => commands::split_model::run(&commands::split_model::SplitModelArgs {
-            model,
-            muscle,
-            out,
-            name,
-            step,
-            report,
-            print_level,
-            postures,
-            starts,
-            fibre_range,
-            curves_comparison: !no_curves_comparison,
-            force,
-        }),
-        Command::Anneal {
-            model,
-            criterion,
-            exponent,
-            seed,
-            budget,
-            config,
-            start,
-            resume,
-            out,
-            reference,
-            threads,
-            quiet,
-            force,
-        } => commands::anneal::run(&commands::anneal::AnnealArgs {
-            model,
-            criterion,
-            exponent,
-            seed,
-            budget,
-            config,
-            start,
-            resume,
-            out,
-            reference,
-            threads,
-            quiet,
-            force,
-        }),
-        Command::Compare {
-            a,
-            b,
-            criterion,
-            exponent,
-            model,
-            out,
-            refine,
-            nodes,
-            reference,
-            force,
-        } => commands::compare::run(&commands::compare::CompareArgs {
-            a,
-            b,
-            criterion,
-            exponent,
-            model,
-            out,
-            refine,
-            nodes,
-            reference,
-            force,
-        }),
+        Command::SplitModel(args) => commands::split_model::run(&args),
+        Command::Anneal(args) => commands::anneal::run(&args),
+        Command::Compare(args) => commands::compare::run(&args),
     };
     match result {
         Ok(code) => std::process::exit(code),
@@ -541,12 +243,4 @@ fn main() {
             std::process::exit(2);
         }
     }
-}
-
-/// `solve --help` for `--criterion`: the presets and the registered term kinds.
-fn criterion_long_help() -> String {
-    format!(
-        "TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file (docs/CRITERIA.md).\n\n{}",
-        pedalopt::criteria::registry::help()
-    )
 }

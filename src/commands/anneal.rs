@@ -43,22 +43,47 @@ pub const PROGRESS_EVERY: u64 = 50;
 /// Name of the protocol checkpoint file in the output directory.
 pub const CHECKPOINT_FILE: &str = "anneal.checkpoint.json";
 
-/// Options of the command.
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
 pub struct AnnealArgs {
     pub model: PathBuf,
+    /// TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file.
+    #[arg(long)]
     pub criterion: String,
+    /// Exponent of STRESS / ACT (default 10).
+    #[arg(long)]
     pub exponent: Option<f64>,
+    /// Seed of the random numbers (same seed + same evaluation budget = same files).
+    #[arg(long)]
     pub seed: u64,
+    /// Per run: evaluations (e.g. 500) or wall-clock time (90s, 5m, 1h; not reproducible).
+    #[arg(long)]
     pub budget: Option<String>,
+    /// Shooting configuration TOML (`[shooting]`: weights, annealing, multi-start).
+    #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Base pattern of the initial guesses (block excitation TOML; default: built-in).
+    #[arg(long)]
     pub start: Option<PathBuf>,
+    /// Continue from a protocol checkpoint (anneal.checkpoint.json); when it is the one in
+    /// --out, that result is continued and replaced.
+    #[arg(long)]
     pub resume: Option<PathBuf>,
+    #[arg(long)]
     pub out: PathBuf,
+    /// Reference data CSV (default: the compiled-in Park & Caldwell data).
+    #[arg(long)]
     pub reference: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
     pub threads: Option<usize>,
+    #[arg(long)]
     pub quiet: bool,
-    /// Replace an existing result directory `out` (without it an existing `out` is refused,
-    /// unless `resume` is the checkpoint stored in it: the run is continued and replaced).
+    /// Replace an existing result directory --out.
+    // Without it an existing `out` is refused, unless `resume` is the checkpoint stored in
+    // it: the run is continued and replaced.
+    #[arg(long)]
     pub force: bool,
 }
 

@@ -33,18 +33,33 @@ use std::path::{Path, PathBuf};
 /// of the analysis, [`crate::analysis::ACTIVE_THRESHOLD`]).
 pub const EXCITATION_ON_THRESHOLD: f64 = crate::analysis::ACTIVE_THRESHOLD;
 
-/// Options of the command.
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
 pub struct CompareArgs {
     pub a: PathBuf,
     pub b: PathBuf,
+    /// Criterion to score both with (default: the annealing run's, else from the summaries).
+    #[arg(long)]
     pub criterion: Option<String>,
+    #[arg(long)]
     pub exponent: Option<f64>,
+    /// Model file (default: the one recorded in dir A).
+    #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Markdown output (default: <dir A>/compare.md).
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Warm-start collocation from the annealing solution and compare.
+    #[arg(long)]
     pub refine: bool,
+    /// Mesh intervals of the --refine solve.
+    #[arg(long, default_value_t = 50)]
     pub nodes: usize,
+    #[arg(long)]
     pub reference: Option<PathBuf>,
-    /// Replace an existing `--out` file and `--refine` directory.
+    /// Replace an existing --out file and --refine directory (<annealing dir>/refined).
+    #[arg(long)]
     pub force: bool,
 }
 

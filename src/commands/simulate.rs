@@ -163,16 +163,26 @@ pub fn run_simulation(
     Ok((run, est))
 }
 
-/// Options of the command.
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
 pub struct SimulateArgs {
     pub model: std::path::PathBuf,
+    #[arg(long)]
     pub excitations: std::path::PathBuf,
+    #[arg(long, default_value_t = 4)]
     pub revolutions: usize,
+    #[arg(long)]
     pub out: std::path::PathBuf,
+    /// Relative tolerance of the integrator (absolute = rtol / 100).
+    #[arg(long, default_value_t = 1e-6)]
     pub rtol: f64,
-    /// Replace an existing result directory `out`.
+    /// Replace an existing result directory --out.
+    #[arg(long)]
     pub force: bool,
-    /// Allow more than [`MAX_REVOLUTIONS`].
+    /// Allow more than 200 revolutions.
+    // The limit is `MAX_REVOLUTIONS`.
+    #[arg(long)]
     pub allow_large: bool,
 }
 

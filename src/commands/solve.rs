@@ -194,30 +194,66 @@ pub struct TermValue {
     pub weighted: f64,
 }
 
-/// Options of the command.
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
 pub struct SolveArgs {
     pub model: PathBuf,
+    /// TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file.
+    #[arg(long, long_help = criterion_long_help())]
     pub criterion: String,
+    /// Exponent of STRESS / ACT (default 10).
+    #[arg(long)]
     pub exponent: Option<f64>,
+    /// Mesh intervals.
+    #[arg(long, default_value_t = 100)]
     pub nodes: usize,
+    #[arg(long, default_value = "hermite-simpson")]
     pub scheme: Scheme,
+    /// Warm start: a result directory (or its solution.json).
+    #[arg(long)]
     pub guess: Option<PathBuf>,
+    #[arg(long)]
     pub out: PathBuf,
+    /// Ipopt's convergence tolerance (see `DEFAULT_TOL` in the docs: 1e-6 leaves the
+    /// optimum biased by the barrier).
+    #[arg(long, default_value_t = DEFAULT_TOL)]
     pub tol: f64,
+    #[arg(long, default_value_t = 3000)]
     pub max_iter: u32,
-    pub quiet: bool,
+    /// Reference data CSV (default: the compiled-in Park & Caldwell data).
+    #[arg(long)]
     pub reference: Option<PathBuf>,
-    /// Fill-reducing ordering of MUMPS.
+    /// MUMPS ordering: scotch (default: nested dissection, single-threaded, about 2x
+    /// faster here), amf or amd (the older choices). All three are bit-reproducible.
+    #[arg(long, default_value = "scotch")]
     pub ordering: Ordering,
-    /// Coarser meshes solved first (`--mesh-sequence`); `None`: the default chain
-    /// ([`crate::solve::default_mesh_sequence`]) from the default guess, none from `--guess`.
+    /// Coarser meshes solved first, each warm-starting the next, e.g. 25,50 before
+    /// --nodes 100 (default: 13,50 for 100, 13,25 for 50, 16 for 31; none with --guess).
+    // `None`: the default chain (`crate::solve::default_mesh_sequence`) from the default
+    // guess, none from `--guess`.
+    #[arg(long, value_delimiter = ',')]
     pub mesh_sequence: Option<Vec<usize>>,
-    /// `--no-sequence`: one cold solve on the final mesh.
+    /// One cold solve on the final mesh (no mesh sequence).
+    #[arg(long)]
     pub no_sequence: bool,
-    /// Replace an existing result directory `out`.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Replace an existing result directory --out.
+    #[arg(long)]
     pub force: bool,
-    /// Allow more than [`MAX_NODES`] mesh intervals.
+    /// Allow more than 2000 mesh intervals.
+    // The limit is `MAX_NODES`.
+    #[arg(long)]
     pub allow_large: bool,
+}
+
+/// `solve --help` for `--criterion`: the presets and the registered term kinds.
+fn criterion_long_help() -> String {
+    format!(
+        "TRACKING, STRESS, ACT, ENERGY, SMOOTH-ENERGY, FDOT, or a criterion TOML file (docs/CRITERIA.md).\n\n{}",
+        crate::criteria::registry::help()
+    )
 }
 
 /// Largest `--nodes` accepted without `--allow-large`.

@@ -12,31 +12,62 @@ use crate::split::{
 use crate::system::System;
 use std::path::{Path, PathBuf};
 
-/// Arguments of the command.
-#[derive(Debug, Clone)]
+/// Arguments of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(Debug, Clone, clap::Args)]
 pub struct SplitModelArgs {
     pub model: PathBuf,
+    /// The biarticular muscle to split: RECT, HAMS or GAST (any two-joint muscle of the model).
+    #[arg(long)]
     pub muscle: String,
+    /// Output model file (the fit report goes next to it as <stem>.fit.md).
+    #[arg(long)]
     pub out: PathBuf,
-    /// Model name (default `<muscle>10`, e.g. `rect10`).
+    /// Name of the new model (default: rect10, hams10, gast10).
+    #[arg(long)]
     pub name: Option<String>,
-    /// Grid step [deg].
+    /// Grid step over the path-fit ranges [deg].
+    #[arg(long, default_value_t = 5.0)]
     pub step: f64,
-    /// Report path (default: `out` with the extension `.fit.md`).
+    /// Report file (default: <out stem>.fit.md).
+    #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Ipopt print level.
+    /// Ipopt print level (0 silent).
+    #[arg(long, default_value_t = 0)]
     pub print_level: i32,
-    /// Postures compared: the grid (SPEC §4) or the one-joint curves.
+    /// Postures compared: `grid` (all postures of the grid, SPEC §4) or `curves` (the
+    /// one-joint curves through hip 60, knee 75, ankle 0 deg, for comparison only).
+    #[arg(long, default_value = "grid")]
     pub postures: crate::split::PostureSet,
-    /// Number of starts of the fit.
+    /// Starts of the fit (the first from the heuristic start values, the others perturbed).
+    #[arg(long, default_value_t = 8)]
     pub starts: usize,
-    /// Fibre-length limits [lo, hi] of the new muscles (default [0.4, 1.5]).
+    /// Fibre-length limits of the new muscles, `LO,HI` in L_opt (default 0.4,1.5).
+    #[arg(long, value_parser = parse_range)]
     pub fibre_range: Option<[f64; 2]>,
     /// Also fit the one-joint curves for the like-for-like comparison with the seed (only
-    /// with `postures = grid`).
+    /// with `postures = grid`); on the command line the negative flag `--no-curves-comparison`.
+    // The CLI help is given explicitly (it overrides this doc comment, which describes the
+    // field); keep this doc comment one paragraph, or clap takes it as the long help.
+    #[arg(
+        long = "no-curves-comparison",
+        action = clap::ArgAction::SetFalse,
+        help = "Skip the second fit to the one-joint curves (the like-for-like comparison with the seed in the report)"
+    )]
     pub curves_comparison: bool,
-    /// Replace an existing output model file and report.
+    /// Replace an existing --out model file and report.
+    #[arg(long)]
     pub force: bool,
+}
+
+/// `--fibre-range`: `LO,HI` → [LO, HI].
+fn parse_range(s: &str) -> Result<[f64; 2], String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected LO,HI (got {s:?})"))?;
+    let lo: f64 = a.trim().parse().map_err(|e| format!("{a:?}: {e}"))?;
+    let hi: f64 = b.trim().parse().map_err(|e| format!("{b:?}: {e}"))?;
+    Ok([lo, hi])
 }
 
 /// The report path used when none is given: `models/rect10.toml` → `models/rect10.fit.md`.
