@@ -35,6 +35,8 @@ pub const EXCITATION_ON_THRESHOLD: f64 = crate::analysis::ACTIVE_THRESHOLD;
 
 /// Options of the command, parsed from the command line by `clap` (the field docs are its
 /// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+// The field docs are plain-text help with placeholders like <dir>, not HTML.
+#[allow(rustdoc::invalid_html_tags)]
 #[derive(clap::Args)]
 pub struct CompareArgs {
     pub a: PathBuf,

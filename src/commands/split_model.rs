@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of the command, parsed from the command line by `clap` (the field docs are its
 /// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+// The field docs are plain-text help with placeholders like <dir>, not HTML.
+#[allow(rustdoc::invalid_html_tags)]
 #[derive(Debug, Clone, clap::Args)]
 pub struct SplitModelArgs {
     pub model: PathBuf,
