@@ -150,7 +150,7 @@ mod tests {
     /// docs/CRITERIA.md's table of term kinds names every registered kind.
     #[test]
     fn docs_table_lists_every_kind() {
-        let docs = include_str!("../../docs/CRITERIA.md");
+        let docs = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/CRITERIA.md"));
         for k in kinds() {
             assert!(
                 docs.contains(&format!("`{}`", k.name)),
