@@ -22,7 +22,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "activation",
         integrand: "(1/T) Σ_i a_i^p",
-        seed_name: "ACT (eq. 6.7)",
         exponent: true,
         reference_moment: false,
         channels: false,
@@ -35,7 +34,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "stress",
         integrand: "Σ_i (F_i/F_max,i)^p",
-        seed_name: "STRESS (eq. 6.6)",
         exponent: true,
         reference_moment: false,
         channels: false,
@@ -48,7 +46,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "metabolic",
         integrand: "Σ_i Ė_i (smoothed Umberger 2003) [W]",
-        seed_name: "ENERGY (eq. 6.3)",
         exponent: false,
         reference_moment: false,
         channels: false,
@@ -57,7 +54,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "crank_speed_deviation",
         integrand: "(ω − ω_avg)²",
-        seed_name: "SMOOTH term (eq. 6.4)",
         exponent: false,
         reference_moment: false,
         channels: false,
@@ -66,7 +62,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "force_rate",
         integrand: "Σ_i (Ḟ_i/F_max,i)²",
-        seed_name: "FDOT (eq. 6.5)",
         exponent: false,
         reference_moment: false,
         channels: false,
@@ -75,7 +70,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "passive_moments",
         integrand: "(1/T) Σ_legs,joints (M_pass/M_ref)², M_ref default 10 N m",
-        seed_name: "pen4 (eq. 6.1)",
         exponent: false,
         reference_moment: true,
         channels: false,
@@ -96,7 +90,6 @@ pub const BUILT_IN: &[TermKind] = &[
     TermKind {
         name: "tracking",
         integrand: "(1/T) Σ_channels ½ Σ_legs ((sim − ref)/SD)²",
-        seed_name: "TRACKING (eq. 6.2)",
         exponent: false,
         reference_moment: false,
         channels: true,

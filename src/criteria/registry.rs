@@ -33,8 +33,6 @@ pub struct TermKind {
     pub name: &'static str,
     /// The integrand, for the docs and the help.
     pub integrand: &'static str,
-    /// The seed's name and equation (or "—").
-    pub seed_name: &'static str,
     /// Takes `exponent` (required): a power term, lowered by the exponent homotopy.
     pub exponent: bool,
     /// Takes `reference_moment` (optional).
