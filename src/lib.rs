@@ -42,3 +42,4 @@ pub mod strength;
 pub mod studies;
 pub mod system;
 pub mod transcription;
+pub mod validation;

@@ -21,6 +21,12 @@ struct Cli {
 enum Command {
     /// Validate a model file and print a summary (segments, muscles, joint ranges).
     CheckModel { model: PathBuf },
+    /// Validation report of models against physiology (passive moments vs Riener & Edrich,
+    /// fibre operating lengths), Markdown on standard output (docs/VALIDATION.md).
+    Validate {
+        #[arg(required = true)]
+        models: Vec<PathBuf>,
+    },
     /// Fit the MTU-length polynomials from the via-point geometry and write them into the model.
     FitPaths {
         model: PathBuf,
@@ -150,6 +156,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CheckModel { model } => commands::check_model::run(&model),
+        Command::Validate { models } => commands::validate::run(&models),
         Command::FitPaths {
             model,
             geometry,

@@ -156,6 +156,26 @@ pub fn summary(sys: &System, reference: &ReferenceSet) -> String {
             );
         }
     }
+    if let Ok(rev) = crate::validation::reference_revolution(sys, reference) {
+        let ranges = crate::validation::operating_ranges(sys, &rev);
+        let _ = writeln!(
+            s,
+            "\nfibre operating lengths over that revolution (L_CE/L_opt in static equilibrium, relaxed at the minimum excitation and fully active):"
+        );
+        for line in crate::validation::operating_range_lines(&ranges) {
+            let _ = writeln!(s, "  {line}");
+        }
+        let c = crate::validation::passive_comparison(sys, &rev);
+        let _ = writeln!(
+            s,
+            "\npassive moments (joint term + relaxed muscles) against Riener & Edrich 1999 over that revolution: RMS difference hip {:.2}, knee {:.2}, ankle {:.2} N m; net work {:.4} J (joint term) + {:.4} J (muscles); `pedalopt validate` gives the table",
+            c.rms_difference[0],
+            c.rms_difference[1],
+            c.rms_difference[2],
+            c.net_work_joint,
+            c.net_work_muscles
+        );
+    }
     s
 }
 

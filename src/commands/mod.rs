@@ -11,6 +11,7 @@ pub mod simulate;
 pub mod solve;
 pub mod split_model;
 pub mod torque_angle;
+pub mod validate;
 pub mod verify;
 
 pub use crate::io::result_dir::tool_version;

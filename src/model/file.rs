@@ -191,6 +191,20 @@ pub struct PassiveMomentEntry {
     pub terms: Vec<ExpTermEntry>,
 }
 
+impl PassiveMomentEntry {
+    /// The moment function this entry describes.
+    pub fn resolve(&self) -> super::PassiveMoment {
+        super::PassiveMoment {
+            constant: self.constant,
+            terms: self
+                .terms
+                .iter()
+                .map(|t| (t.sign, t.c0, [t.hip, t.knee, t.ankle]))
+                .collect(),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ExpTermEntry {
@@ -234,6 +248,10 @@ pub struct MuscleEntry {
     pub pennation: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_length_width: Option<f64>,
+    /// Parallel element strain at F_max for this muscle (overrides
+    /// `[muscle_properties].parallel_strain_at_fmax`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parallel_strain_at_fmax: Option<f64>,
     /// Activation / deactivation time constants [s]; default from Umberger 2003 eq. 4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub activation_time_constant: Option<f64>,

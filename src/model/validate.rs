@@ -254,6 +254,9 @@ pub(super) fn validate(file: &ModelFile, origin: &str) -> Result<(), ModelError>
         if let Some(v) = mu.force_length_width {
             c.within(&format!("{label}.force_length_width"), v, 0.1, 2.0);
         }
+        if let Some(v) = mu.parallel_strain_at_fmax {
+            c.within(&format!("{label}.parallel_strain_at_fmax"), v, 0.05, 3.0);
+        }
         if let Some(v) = mu.activation_time_constant {
             c.within(&format!("{label}.activation_time_constant"), v, 1e-3, 0.5);
         }
@@ -540,7 +543,9 @@ pub(super) fn resolve(file: ModelFile) -> Model {
                 eccentric_slope_factor: mp.eccentric_slope_factor,
                 tendon_strain: mp.tendon_strain_at_fmax,
                 parallel_slack: mp.parallel_slack_length,
-                parallel_strain: mp.parallel_strain_at_fmax,
+                parallel_strain: mu
+                    .parallel_strain_at_fmax
+                    .unwrap_or(mp.parallel_strain_at_fmax),
                 damping: mp.fibre_damping,
                 // Umberger et al. 2003 eq. 4, FT in percent.
                 activation_time: mu
@@ -561,14 +566,7 @@ pub(super) fn resolve(file: ModelFile) -> Model {
             }
         })
         .collect();
-    let passive = |e: &PassiveMomentEntry| PassiveMoment {
-        constant: e.constant,
-        terms: e
-            .terms
-            .iter()
-            .map(|t| (t.sign, t.c0, [t.hip, t.knee, t.ankle]))
-            .collect(),
-    };
+    let passive = |e: &PassiveMomentEntry| e.resolve();
     let deg = |r: [f64; 2]| [r[0].to_radians(), r[1].to_radians()];
     let load = match file.crank.load_law.as_str() {
         "quadratic" => LoadLaw::Quadratic(file.crank.load_coefficient),

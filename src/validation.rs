@@ -1,0 +1,518 @@
+//! Physiological checks of a model against published data (the model-credibility work): the
+//! passive joint moments the model applies (muscle parallel elements + the joint term of
+//! `[passive_moments]`) against Riener & Edrich's (1999) whole-joint passive moments of living
+//! subjects, the net work those passive moments do over a revolution, and the muscles' fibre
+//! operating lengths over the reference kinematics.
+//!
+//! All three are taken over the **reference revolution**: the crank at every whole degree, the
+//! foot following the reference pedal-angle profile (foot angle = −(pedal angle + 13°), SPEC
+//! §7), the leg by inverse kinematics — the postures of measured pedaling.
+//!
+//! - **Passive moments** at a posture β: the muscles relaxed (activation 0) and in static
+//!   equilibrium with their tendons (`muscle::contraction::isometric_fibre_length`), their
+//!   moments `Σ_m r_mj(β) F_m(β)`, plus the model's joint term `M_j(β)`
+//!   (`skeleton::passive::passive_moments`). Riener & Edrich measured relaxed subjects, so their
+//!   moments contain both (`data/validation/riener_edrich_1999.toml`).
+//! - **Net passive work** over the closed loop of postures, `W = Σ_j ∮ M_j dβ_j`, by the
+//!   trapezoidal rule on the 360 postures. A moment that is the gradient of an elastic potential
+//!   does none; Riener & Edrich's field is not such a gradient (its hip moment depends on the
+//!   knee angle and the knee moment on the hip angle with unequal coefficients), so it does.
+//! - **Operating lengths**: each muscle's normalised fibre length l̃ = L_CE/L_opt in static
+//!   equilibrium, relaxed (activation = the model's minimum excitation) and fully active, over
+//!   the revolution; a range reaching outside [[`OPERATING_RANGE`]] is flagged.
+
+use crate::model::{Model, PassiveMoment};
+use crate::muscle::contraction::isometric_fibre_length;
+use crate::reference::{Channel, ReferenceSet};
+use crate::skeleton::Leg;
+use crate::skeleton::kinematics::leg_inverse_kinematics;
+use crate::skeleton::passive::passive_moments;
+use crate::system::System;
+use serde::Serialize;
+
+/// Riener & Edrich's whole-joint passive moments, with their provenance (shipped in the repo).
+pub const RIENER_EDRICH_1999_TOML: &str =
+    include_str!("../data/validation/riener_edrich_1999.toml");
+
+/// Normalised fibre lengths outside this range are flagged (the issue's plausibility band: at
+/// 0.5 and 1.5 L_opt the active force–length curve of width 0.8 keeps ≈ 61 % of its peak).
+pub const OPERATING_RANGE: [f64; 2] = [0.5, 1.5];
+
+/// Riener & Edrich's (1999) whole-joint passive moments (hip, knee, ankle).
+pub fn riener_edrich_1999() -> [PassiveMoment; 3] {
+    let section: crate::model::file::PassiveMomentsSection =
+        toml::from_str(RIENER_EDRICH_1999_TOML).expect("the shipped Riener & Edrich file parses");
+    [
+        section.hip.resolve(),
+        section.knee.resolve(),
+        section.ankle.resolve(),
+    ]
+}
+
+/// One posture of the reference revolution.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Posture {
+    /// Crank angle [deg].
+    pub crank_deg: f64,
+    /// Joint angles: hip flexion, knee flexion, ankle dorsiflexion [rad].
+    pub beta: [f64; 3],
+}
+
+/// The reference revolution of the right leg at every whole crank degree; an error names the
+/// crank angle at which the leg cannot reach the pedal.
+pub fn reference_revolution(
+    sys: &System,
+    reference: &ReferenceSet,
+) -> Result<Vec<Posture>, String> {
+    let foot = reference.channel(Channel::FootAngle);
+    (0..360)
+        .map(|d| {
+            let th = (d as f64).to_radians();
+            let psi3 = -foot.mean(th).value.to_radians();
+            let psi = leg_inverse_kinematics(&sys.skeleton, Leg::Right, th, psi3).ok_or_else(
+                || format!("the leg cannot reach the pedal at crank angle {d} deg with the reference foot angle"),
+            )?;
+            Ok(Posture {
+                crank_deg: d as f64,
+                beta: sys.skeleton.joint_angles(&psi),
+            })
+        })
+        .collect()
+}
+
+/// Tendon force of every muscle in static equilibrium at activation `a` [N] (0 where no
+/// equilibrium is found on the scanned fibre-length range).
+fn relaxed_forces(model: &Model, beta: &[f64; 3], a: f64) -> Vec<f64> {
+    model
+        .muscles
+        .iter()
+        .map(|m| {
+            let l = m.path.length(beta);
+            isometric_fibre_length(m, a, l)
+                .map(|ln| crate::muscle::contraction::evaluate(m, a, ln, 0.0, l).tendon_force)
+                .unwrap_or(0.0)
+        })
+        .collect()
+}
+
+/// The passive moments at one posture (hip, knee, ankle) [N m], positive in the positive
+/// joint-angle direction.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PassiveRow {
+    pub crank_deg: f64,
+    pub beta_deg: [f64; 3],
+    /// The model's joint term (`[passive_moments]`).
+    pub joint: [f64; 3],
+    /// The relaxed muscles' moments (parallel elements through the tendons).
+    pub muscles: [f64; 3],
+    /// Riener & Edrich's whole-joint moment.
+    pub whole_joint_reference: [f64; 3],
+}
+
+impl PassiveRow {
+    /// What the model applies in all: joint term + relaxed muscles.
+    pub fn model_total(&self) -> [f64; 3] {
+        [0, 1, 2].map(|j| self.joint[j] + self.muscles[j])
+    }
+}
+
+/// The model's passive moments against Riener & Edrich over the reference revolution.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassiveComparison {
+    pub rows: Vec<PassiveRow>,
+    /// RMS of (model total − Riener & Edrich) per joint [N m].
+    pub rms_difference: [f64; 3],
+    /// Largest |model total − Riener & Edrich| per joint [N m], and the crank angle [deg].
+    pub max_difference: [(f64, f64); 3],
+    /// Net work over the revolution of the joint term, the relaxed muscles and Riener & Edrich's
+    /// field, summed over the joints [J].
+    pub net_work_joint: f64,
+    pub net_work_muscles: f64,
+    pub net_work_whole_joint_reference: f64,
+}
+
+/// Net work `Σ_j ∮ M_j dβ_j` of a moment field sampled on a closed loop of postures
+/// (trapezoidal rule, the last posture joined to the first) [J].
+pub fn loop_work(postures: &[Posture], moments: &[[f64; 3]]) -> f64 {
+    let n = postures.len();
+    let mut w = 0.0;
+    for i in 0..n {
+        let k = (i + 1) % n;
+        for j in 0..3 {
+            w +=
+                0.5 * (moments[i][j] + moments[k][j]) * (postures[k].beta[j] - postures[i].beta[j]);
+        }
+    }
+    w
+}
+
+/// Passive moments of the model against Riener & Edrich at every posture of `revolution`.
+pub fn passive_comparison(sys: &System, revolution: &[Posture]) -> PassiveComparison {
+    let re = riener_edrich_1999();
+    let model = &sys.model;
+    let rows: Vec<PassiveRow> = revolution
+        .iter()
+        .map(|p| {
+            let forces = relaxed_forces(model, &p.beta, 0.0);
+            let paths = sys.paths(&p.beta);
+            let mut muscles = [0.0; 3];
+            for (path, f) in paths.iter().zip(&forces) {
+                for j in 0..3 {
+                    muscles[j] += path.moment_arm[j] * f;
+                }
+            }
+            PassiveRow {
+                crank_deg: p.crank_deg,
+                beta_deg: p.beta.map(f64::to_degrees),
+                joint: passive_moments(&model.passive, &p.beta).0,
+                muscles,
+                whole_joint_reference: passive_moments(&re, &p.beta).0,
+            }
+        })
+        .collect();
+    let mut sum_sq = [0.0; 3];
+    let mut max_difference = [(0.0, 0.0); 3];
+    for r in &rows {
+        let total = r.model_total();
+        for j in 0..3 {
+            let d = total[j] - r.whole_joint_reference[j];
+            sum_sq[j] += d * d;
+            if d.abs() > max_difference[j].0 {
+                max_difference[j] = (d.abs(), r.crank_deg);
+            }
+        }
+    }
+    let n = rows.len().max(1) as f64;
+    let column = |f: fn(&PassiveRow) -> [f64; 3]| rows.iter().map(f).collect::<Vec<_>>();
+    PassiveComparison {
+        rms_difference: sum_sq.map(|s| (s / n).sqrt()),
+        max_difference,
+        net_work_joint: loop_work(revolution, &column(|r| r.joint)),
+        net_work_muscles: loop_work(revolution, &column(|r| r.muscles)),
+        net_work_whole_joint_reference: loop_work(revolution, &column(|r| r.whole_joint_reference)),
+        rows,
+    }
+}
+
+/// One muscle's fibre operating range over the reference revolution.
+#[derive(Debug, Clone, Serialize)]
+pub struct OperatingRange {
+    pub muscle: String,
+    /// l̃ range with the muscle relaxed (activation = minimum excitation); `None` if some
+    /// posture has no equilibrium on the scanned range.
+    pub relaxed: Option<[f64; 2]>,
+    /// l̃ range fully active.
+    pub active: Option<[f64; 2]>,
+}
+
+impl OperatingRange {
+    /// Whether either range reaches outside [`OPERATING_RANGE`] (or could not be computed).
+    pub fn flagged(&self) -> bool {
+        [self.relaxed, self.active].iter().any(|r| match r {
+            Some([lo, hi]) => *lo < OPERATING_RANGE[0] || *hi > OPERATING_RANGE[1],
+            None => true,
+        })
+    }
+}
+
+/// Each muscle's normalised fibre-length range over `revolution`, relaxed and fully active.
+pub fn operating_ranges(sys: &System, revolution: &[Posture]) -> Vec<OperatingRange> {
+    let model = &sys.model;
+    model
+        .muscles
+        .iter()
+        .map(|m| {
+            let range = |a: f64| {
+                let mut r = [f64::INFINITY, f64::NEG_INFINITY];
+                for p in revolution {
+                    let l = isometric_fibre_length(m, a, m.path.length(&p.beta))?;
+                    r = [r[0].min(l), r[1].max(l)];
+                }
+                Some(r)
+            };
+            OperatingRange {
+                muscle: m.name.clone(),
+                relaxed: range(m.min_excitation),
+                active: range(1.0),
+            }
+        })
+        .collect()
+}
+
+/// The fibre operating ranges as text lines (one per muscle, flagged ones marked), for the
+/// `check-model` summary and the validation report.
+pub fn operating_range_lines(ranges: &[OperatingRange]) -> Vec<String> {
+    let fmt = |r: &Option<[f64; 2]>| match r {
+        Some([lo, hi]) => format!("{lo:.2} .. {hi:.2}"),
+        None => "no equilibrium on 0.2 .. 2.2".to_string(),
+    };
+    ranges
+        .iter()
+        .map(|o| {
+            let line = format!(
+                "{:<6} relaxed {:<14} active {:<14}{}",
+                o.muscle,
+                fmt(&o.relaxed),
+                fmt(&o.active),
+                if o.flagged() {
+                    format!(
+                        "  OUTSIDE {:.1} .. {:.1} L_opt",
+                        OPERATING_RANGE[0], OPERATING_RANGE[1]
+                    )
+                } else {
+                    String::new()
+                }
+            );
+            line.trim_end().to_string()
+        })
+        .collect()
+}
+
+/// A moment [N m] to two decimals, with values that round to zero printed as `0.00` (not
+/// `-0.00`).
+fn nm(x: f64) -> String {
+    if x.abs() < 0.005 {
+        "0.00".to_string()
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+/// The model sections of `docs/VALIDATION.md` (`pedalopt validate`): passive moments against
+/// Riener & Edrich, their net work, and the fibre operating ranges, over the reference
+/// revolution. Deterministic (no solve): the same model gives the same text.
+pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, String> {
+    use std::fmt::Write;
+    let rev = reference_revolution(sys, reference)?;
+    let c = passive_comparison(sys, &rev);
+    let ranges = operating_ranges(sys, &rev);
+    let m = &sys.model;
+    let mut s = String::new();
+    let _ = writeln!(s, "## Model `{}`\n", m.name);
+    let _ = writeln!(s, "{}\n", m.description);
+    let _ = writeln!(
+        s,
+        "### Passive joint moments against Riener & Edrich (1999)\n"
+    );
+    let _ = writeln!(
+        s,
+        "Over the reference revolution (crank at every degree, foot at the reference pedal angle); \
+         muscles relaxed (activation 0) in static equilibrium; moments in N m, positive in \
+         flexion / dorsiflexion. *joint* is the model's `[passive_moments]` term, *muscles* the \
+         relaxed muscles' parallel elements through their tendons, *R&E* Riener & Edrich's \
+         whole-joint moment of relaxed living subjects \
+         (`data/validation/riener_edrich_1999.toml`).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| crank [deg] | hip / knee / ankle [deg] | hip: joint + muscles = total (R&E) | knee: joint + muscles = total (R&E) | ankle: joint + muscles = total (R&E) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for r in c.rows.iter().step_by(30) {
+        let t = r.model_total();
+        let cell = |j: usize| {
+            format!(
+                "{} + {} = {} ({})",
+                nm(r.joint[j]),
+                nm(r.muscles[j]),
+                nm(t[j]),
+                nm(r.whole_joint_reference[j])
+            )
+        };
+        let _ = writeln!(
+            s,
+            "| {:.0} | {:.1} / {:.1} / {:.1} | {} | {} | {} |",
+            r.crank_deg,
+            r.beta_deg[0],
+            r.beta_deg[1],
+            r.beta_deg[2],
+            cell(0),
+            cell(1),
+            cell(2)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nModel total − R&E over all 360 postures: RMS hip {:.2}, knee {:.2}, ankle {:.2} N m; \
+         largest |difference| hip {:.2} (crank {:.0}°), knee {:.2} (crank {:.0}°), ankle {:.2} \
+         (crank {:.0}°) N m.\n",
+        c.rms_difference[0],
+        c.rms_difference[1],
+        c.rms_difference[2],
+        c.max_difference[0].0,
+        c.max_difference[0].1,
+        c.max_difference[1].0,
+        c.max_difference[1].1,
+        c.max_difference[2].0,
+        c.max_difference[2].1
+    );
+    let _ = writeln!(
+        s,
+        "Net work over the revolution, summed over the joints: joint term {:.4} J, relaxed \
+         muscles {:.4} J; Riener & Edrich's field would do {:.4} J (it is not the gradient of a \
+         potential).\n",
+        c.net_work_joint, c.net_work_muscles, c.net_work_whole_joint_reference
+    );
+    let _ = writeln!(
+        s,
+        "### Fibre operating lengths over the reference revolution\n"
+    );
+    let _ = writeln!(
+        s,
+        "Normalised fibre length L_CE/L_opt in static equilibrium with the tendon, relaxed \
+         (activation {}) and fully active; ranges reaching outside {:.1} .. {:.1} are flagged.\n",
+        m.muscles.first().map(|x| x.min_excitation).unwrap_or(0.0),
+        OPERATING_RANGE[0],
+        OPERATING_RANGE[1]
+    );
+    let _ = writeln!(s, "```text");
+    for line in operating_range_lines(&ranges) {
+        let _ = writeln!(s, "{line}");
+    }
+    let _ = writeln!(s, "```");
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn standard() -> (System, ReferenceSet) {
+        let model =
+            Model::from_toml_str(&crate::skeleton::tests::standard_model_text(), "standard")
+                .unwrap();
+        let sys = System::new(model);
+        let reference =
+            crate::outputs::load_reference(None, sys.model.crank_length).expect("reference");
+        (sys, reference)
+    }
+
+    /// The loop work of a gradient field vanishes and that of a curl field does not: on a unit
+    /// circle in (hip, knee), M = (−β_k, β_h) does 2π of work per turn.
+    #[test]
+    fn loop_work_of_gradient_and_curl_fields() {
+        let n = 720;
+        let postures: Vec<Posture> = (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                Posture {
+                    crank_deg: i as f64 / 2.0,
+                    beta: [1.0 + t.cos(), 1.0 + t.sin(), 0.2],
+                }
+            })
+            .collect();
+        let gradient: Vec<[f64; 3]> = postures
+            .iter()
+            .map(|p| [2.0 * p.beta[0] * p.beta[1], p.beta[0] * p.beta[0], 0.0])
+            .collect();
+        let curl: Vec<[f64; 3]> = postures
+            .iter()
+            .map(|p| [-(p.beta[1] - 1.0), p.beta[0] - 1.0, 0.0])
+            .collect();
+        assert!(loop_work(&postures, &gradient).abs() < 1e-4);
+        let w = loop_work(&postures, &curl);
+        assert!((w - 2.0 * std::f64::consts::PI).abs() < 1e-3, "{w}");
+    }
+
+    /// Over the reference revolution a joint term in which each moment depends on its own
+    /// joint angle only (here the ligament-only moments of Andersen 1999, data/SOURCES.md §3c,
+    /// in the model's exponential form) does no net work (the issue's bound: 0.1 J), nor do the
+    /// relaxed muscles (elastic); Riener & Edrich's whole-joint field, which the standard model
+    /// applies today, does.
+    #[test]
+    fn passive_work_over_the_reference_revolution() {
+        let (mut sys, reference) = standard();
+        let rev = reference_revolution(&sys, &reference).unwrap();
+        let c = passive_comparison(&sys, &rev);
+        assert!(
+            c.net_work_muscles.abs() <= 0.1,
+            "muscles {} J",
+            c.net_work_muscles
+        );
+        assert!(
+            c.net_work_whole_joint_reference.abs() > 0.5,
+            "Riener & Edrich {} J",
+            c.net_work_whole_joint_reference
+        );
+        let d = std::f64::consts::PI / 180.0;
+        let term = |k: f64, s: f64, theta: f64, joint: usize| {
+            let mut c = [0.0; 3];
+            c[joint] = s * d;
+            (k.signum(), k.abs().ln() - s * theta, c)
+        };
+        sys.model.passive = [
+            PassiveMoment {
+                constant: 0.0,
+                terms: vec![term(-2.44, 5.05, 1.81, 0), term(1.51, -21.88, -0.47, 0)],
+            },
+            PassiveMoment {
+                constant: 0.0,
+                terms: vec![term(6.09, -33.94, -0.13, 1), term(-11.03, 11.33, 2.40, 1)],
+            },
+            PassiveMoment {
+                constant: 0.0,
+                terms: vec![term(-2.03, 38.11, 0.52, 2), term(0.18, -12.12, -0.74, 2)],
+            },
+        ];
+        let c = passive_comparison(&sys, &rev);
+        assert!(
+            c.net_work_joint.abs() <= 0.1,
+            "joint term {} J",
+            c.net_work_joint
+        );
+        // Not vacuous: the ligament term is non-zero on the revolution (hip near 88° flexion).
+        let largest = c.rows.iter().map(|r| r.joint[0].abs()).fold(0.0, f64::max);
+        assert!(largest > 0.3, "largest ligament hip moment {largest} N m");
+    }
+
+    /// A muscle's own `parallel_strain_at_fmax` overrides the shared value, and a softer
+    /// vastus parallel element (S1's strain 1.4 instead of 0.7) lowers the relaxed knee
+    /// extension moment at top dead centre, where the vastus is stretched.
+    #[test]
+    fn per_muscle_parallel_strain_overrides_the_shared_one() {
+        let text = crate::skeleton::tests::standard_model_text();
+        let at = text.find("name = \"VAST\"").unwrap();
+        let line_end = at + text[at..].find('\n').unwrap() + 1;
+        let softer = format!(
+            "{}parallel_strain_at_fmax = 1.4\n{}",
+            &text[..line_end],
+            &text[line_end..]
+        );
+        let (base, reference) = standard();
+        let soft = System::new(Model::from_toml_str(&softer, "softer").unwrap());
+        let vast = |s: &System| {
+            s.model
+                .muscles
+                .iter()
+                .find(|m| m.name == "VAST")
+                .unwrap()
+                .parallel_strain
+        };
+        assert_eq!(vast(&base), 0.7);
+        assert_eq!(vast(&soft), 1.4);
+        let rev = reference_revolution(&base, &reference).unwrap();
+        let knee_at_tdc = |s: &System| passive_comparison(s, &rev[..1]).rows[0].muscles[1];
+        let (k0, k1) = (knee_at_tdc(&base), knee_at_tdc(&soft));
+        assert!(k0 < -10.0 && k1 > 0.5 * k0, "knee at TDC {k0} -> {k1} N m");
+    }
+
+    /// The shipped Riener & Edrich coefficients are the ones of S7 (spot values computed by
+    /// hand from the formula in data/SOURCES.md §3a at hip 60°, knee 90°, ankle 0°).
+    #[test]
+    fn riener_edrich_spot_values() {
+        let re = riener_edrich_1999();
+        let beta = [60f64.to_radians(), 90f64.to_radians(), 0.0];
+        let m = passive_moments(&re, &beta).0;
+        let hip = (1.4655f64 - 0.0034 * 90.0 - 0.0750 * 60.0).exp()
+            - (1.3403f64 - 0.0226 * 90.0 + 0.0305 * 60.0).exp()
+            + 8.072;
+        let knee = (1.800f64 - 0.0352 * 90.0 + 0.0217 * 60.0).exp()
+            - (-3.971f64 + 0.0495 * 90.0 - 0.0128 * 60.0).exp()
+            - 4.820
+            + (2.220f64 - 0.150 * 90.0).exp();
+        let ankle = (-7.9763f64 + 0.0008 * 90.0).exp() - (2.1016f64 - 0.0176 * 90.0).exp() + 1.792;
+        for (got, want) in m.iter().zip([hip, knee, ankle]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+}
