@@ -160,6 +160,11 @@ pub struct MuscleSummary {
     pub mtu_work_j: f64,
     pub peak_activation: f64,
     pub mean_activation: f64,
+    /// Range of the normalised fibre length L_CE/L_opt over the revolution (the model-credibility
+    /// check flags ranges outside [`crate::validation::OPERATING_RANGE`]). Absent from
+    /// summaries written before 2026-12-17, read as [0, 0].
+    #[serde(default)]
+    pub fibre_length_range: [f64; 2],
     /// Excitation on/off (cycle degrees, right-pedal crank angle) where activation crosses
     /// [`ACTIVE_THRESHOLD`] upward / downward; empty when never active.
     pub active_intervals_deg: Vec<[f64; 2]>,
@@ -265,6 +270,11 @@ pub fn summarise(sys: &System, samples: &[Sample], derived: &[Derived]) -> Revol
             mtu_work_j: mtu,
             peak_activation: acts.iter().cloned().fold(0.0, f64::max),
             mean_activation: mean(&|i| samples[i].activation[id]),
+            fibre_length_range: samples
+                .iter()
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |r, s| {
+                    [r[0].min(s.fibre_length[id]), r[1].max(s.fibre_length[id])]
+                }),
             active_intervals_deg: active_intervals(derived, &acts),
             ..Default::default()
         };

@@ -755,4 +755,5 @@ pub fn print_report(s: &SolveSummary, r: &AnnealReport, t: &AnnealTiming) {
         );
     }
     super::solve::print_rmsd(s);
+    super::solve::print_operating_ranges(s);
 }
