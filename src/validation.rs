@@ -58,14 +58,17 @@ pub struct Posture {
     pub beta: [f64; 3],
 }
 
-/// The reference revolution of the right leg at every whole crank degree; an error names the
-/// crank angle at which the leg cannot reach the pedal.
+/// The reference revolution of the right leg every `step_deg` whole crank degrees (1: the
+/// report's 360 postures; `check-model` takes 5); an error names the crank angle at which the
+/// leg cannot reach the pedal.
 pub fn reference_revolution(
     sys: &System,
     reference: &ReferenceSet,
+    step_deg: usize,
 ) -> Result<Vec<Posture>, String> {
     let foot = reference.channel(Channel::FootAngle);
     (0..360)
+        .step_by(step_deg.max(1))
         .map(|d| {
             let th = (d as f64).to_radians();
             let psi3 = -foot.mean(th).value.to_radians();
@@ -283,7 +286,7 @@ fn nm(x: f64) -> String {
 /// revolution. Deterministic (no solve): the same model gives the same text.
 pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, String> {
     use std::fmt::Write;
-    let rev = reference_revolution(sys, reference)?;
+    let rev = reference_revolution(sys, reference, 1)?;
     let c = passive_comparison(sys, &rev);
     let ranges = operating_ranges(sys, &rev);
     let m = &sys.model;
@@ -422,7 +425,7 @@ mod tests {
     #[test]
     fn passive_work_over_the_reference_revolution() {
         let (mut sys, reference) = standard();
-        let rev = reference_revolution(&sys, &reference).unwrap();
+        let rev = reference_revolution(&sys, &reference, 1).unwrap();
         let c = passive_comparison(&sys, &rev);
         assert!(
             c.net_work_muscles.abs() <= 0.1,
@@ -490,7 +493,7 @@ mod tests {
         };
         assert_eq!(vast(&base), 0.7);
         assert_eq!(vast(&soft), 1.4);
-        let rev = reference_revolution(&base, &reference).unwrap();
+        let rev = reference_revolution(&base, &reference, 1).unwrap();
         let knee_at_tdc = |s: &System| passive_comparison(s, &rev[..1]).rows[0].muscles[1];
         let (k0, k1) = (knee_at_tdc(&base), knee_at_tdc(&soft));
         assert!(k0 < -10.0 && k1 > 0.5 * k0, "knee at TDC {k0} -> {k1} N m");

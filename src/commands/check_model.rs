@@ -25,6 +25,10 @@ pub fn reference_joint_ranges(sys: &System, reference: &ReferenceSet) -> Option<
     Some(r)
 }
 
+/// Crank-angle step of the operating-length and passive-moment lines of the summary [deg]
+/// (`pedalopt validate` takes every degree; 5 keeps `check-model` fast).
+pub const CHECK_STEP_DEG: usize = 5;
+
 /// The summary text of a validated model.
 pub fn summary(sys: &System, reference: &ReferenceSet) -> String {
     let m = &sys.model;
@@ -156,11 +160,11 @@ pub fn summary(sys: &System, reference: &ReferenceSet) -> String {
             );
         }
     }
-    if let Ok(rev) = crate::validation::reference_revolution(sys, reference) {
+    if let Ok(rev) = crate::validation::reference_revolution(sys, reference, CHECK_STEP_DEG) {
         let ranges = crate::validation::operating_ranges(sys, &rev);
         let _ = writeln!(
             s,
-            "\nfibre operating lengths over that revolution (L_CE/L_opt in static equilibrium, relaxed at the minimum excitation and fully active):"
+            "\nfibre operating lengths over that revolution, every {CHECK_STEP_DEG} deg of crank (L_CE/L_opt in static equilibrium, relaxed at the minimum excitation and fully active):"
         );
         for line in crate::validation::operating_range_lines(&ranges) {
             let _ = writeln!(s, "  {line}");
@@ -168,7 +172,7 @@ pub fn summary(sys: &System, reference: &ReferenceSet) -> String {
         let c = crate::validation::passive_comparison(sys, &rev);
         let _ = writeln!(
             s,
-            "\npassive moments (joint term + relaxed muscles) against Riener & Edrich 1999 over that revolution: RMS difference hip {:.2}, knee {:.2}, ankle {:.2} N m; net work {:.4} J (joint term) + {:.4} J (muscles); `pedalopt validate` gives the table",
+            "\npassive moments (joint term + relaxed muscles) against Riener & Edrich 1999 over those postures: RMS difference hip {:.2}, knee {:.2}, ankle {:.2} N m; net work {:.4} J (joint term) + {:.4} J (muscles); `pedalopt validate` gives the table at every degree",
             c.rms_difference[0],
             c.rms_difference[1],
             c.rms_difference[2],

@@ -5,7 +5,10 @@
 use std::path::Path;
 
 /// The command that writes `docs/VALIDATION.md`.
-pub const DOC_COMMAND: &str = "pedalopt validate models/standard.toml";
+pub const DOC_COMMAND: &str = "pedalopt validate models/standard.toml models/park2022.toml";
+
+/// The shipped models the document covers, in its order.
+pub const DOC_MODELS: [&str; 2] = ["models/standard.toml", "models/park2022.toml"];
 
 /// The whole validation document for `models` (each given as its path as written in the
 /// document, and the loaded system).
@@ -63,13 +66,21 @@ fn display(p: &Path) -> String {
 mod tests {
     use super::*;
 
-    /// `docs/VALIDATION.md` is the output of [`DOC_COMMAND`] for the shipped model: a model
+    /// `docs/VALIDATION.md` is the output of [`DOC_COMMAND`] for the shipped models: a model
     /// change that moves a number makes this fail until the document is regenerated.
     #[test]
     fn validation_document_is_the_commands_output() {
         let root = crate::paths::crate_root();
-        let sys = crate::commands::load_system(&root.join("models/standard.toml")).unwrap();
-        let text = document(&[("models/standard.toml".to_string(), sys)]).unwrap();
+        let models: Vec<(String, crate::system::System)> = DOC_MODELS
+            .iter()
+            .map(|m| {
+                (
+                    m.to_string(),
+                    crate::commands::load_system(&root.join(m)).unwrap(),
+                )
+            })
+            .collect();
+        let text = document(&models).unwrap();
         let shipped = std::fs::read_to_string(root.join("docs/VALIDATION.md")).unwrap();
         assert!(
             text == shipped,
