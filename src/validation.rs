@@ -242,6 +242,113 @@ pub fn operating_ranges(sys: &System, revolution: &[Posture]) -> Vec<OperatingRa
         .collect()
 }
 
+/// Anderson, Madigan & Nussbaum's (2007) isometric strength of young men, with its provenance
+/// (shipped in the repo).
+pub const ANDERSON_2007_TOML: &str =
+    include_str!("../data/validation/anderson_2007_isometric_strength.toml");
+
+/// One joint action of the literature strength data: `T(θ) = c1 m g h cos(c2 (θ − c3))`.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrengthAction {
+    pub name: String,
+    pub joint: String,
+    pub direction: String,
+    pub c1: f64,
+    pub c1_sd: f64,
+    pub c2: f64,
+    pub c3: f64,
+    pub c3_sd: f64,
+}
+
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StrengthData {
+    #[allow(dead_code)]
+    source: String,
+    gravity: f64,
+    action: Vec<StrengthAction>,
+}
+
+/// The model's isometric strength in one joint action against the literature, the other joints
+/// held at [`crate::strength::HOLD_POSTURE_DEG`] and this one swept over its path-fit range.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrengthRow {
+    pub action: String,
+    /// The model's peak [N m] (magnitude) and the joint angle where it occurs [deg].
+    pub model_peak: f64,
+    pub model_peak_deg: f64,
+    /// The literature peak `c1 m g h` [N m], its band (c1 ± 1 SD), and the angle of the peak
+    /// c3 with its SD [deg].
+    pub literature_peak: f64,
+    pub literature_band: [f64; 2],
+    pub literature_peak_deg: f64,
+    pub literature_peak_deg_sd: f64,
+    /// Model and literature torque [N m] at the sweep's lower end, middle and upper end (angles
+    /// in `angles_deg`): the angle dependence.
+    pub angles_deg: [f64; 3],
+    pub model_at: [f64; 3],
+    pub literature_at: [f64; 3],
+}
+
+impl StrengthRow {
+    /// Whether the model's peak lies in the literature band.
+    pub fn peak_within_band(&self) -> bool {
+        self.model_peak >= self.literature_band[0] && self.model_peak <= self.literature_band[1]
+    }
+}
+
+/// The model's isometric strength against Anderson et al. (2007), scaled with the model's rider
+/// mass and height.
+pub fn strength_comparison(sys: &System) -> Vec<StrengthRow> {
+    let data: StrengthData =
+        toml::from_str(ANDERSON_2007_TOML).expect("the shipped strength data parse");
+    let m = &sys.model;
+    let scale = m.body_mass * data.gravity * m.file.rider.height;
+    let hold = crate::strength::HOLD_POSTURE_DEG;
+    data.action
+        .iter()
+        .map(|a| {
+            let j = match a.joint.as_str() {
+                "hip" => 0,
+                "knee" => 1,
+                _ => 2,
+            };
+            let side = usize::from(a.direction == "extension");
+            let [lo, hi] = m.path_ranges[j].map(f64::to_degrees);
+            let n = (hi - lo).round().max(1.0) as usize;
+            let model_at_deg = |deg: f64| {
+                let mut beta = hold.map(f64::to_radians);
+                beta[j] = deg.to_radians();
+                crate::strength::joint_strength(sys, &beta)[j][side].abs()
+            };
+            let literature_at_deg =
+                |deg: f64| (a.c1 * scale * (a.c2 * (deg.to_radians() - a.c3)).cos()).max(0.0);
+            let (mut peak, mut peak_deg) = (0.0, lo);
+            for k in 0..=n {
+                let deg = lo + (hi - lo) * k as f64 / n as f64;
+                let t = model_at_deg(deg);
+                if t > peak {
+                    (peak, peak_deg) = (t, deg);
+                }
+            }
+            let angles_deg = [lo, 0.5 * (lo + hi), hi];
+            StrengthRow {
+                action: a.name.clone(),
+                model_peak: peak,
+                model_peak_deg: peak_deg,
+                literature_peak: a.c1 * scale,
+                literature_band: [(a.c1 - a.c1_sd) * scale, (a.c1 + a.c1_sd) * scale],
+                literature_peak_deg: a.c3.to_degrees(),
+                literature_peak_deg_sd: a.c3_sd.to_degrees(),
+                angles_deg,
+                model_at: angles_deg.map(model_at_deg),
+                literature_at: angles_deg.map(literature_at_deg),
+            }
+        })
+        .collect()
+}
+
 /// The fibre operating ranges as text lines (one per muscle, flagged ones marked), for the
 /// `check-model` summary and the validation report.
 pub fn operating_range_lines(ranges: &[OperatingRange]) -> Vec<String> {
@@ -356,6 +463,47 @@ pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, St
          potential).\n",
         c.net_work_joint, c.net_work_muscles, c.net_work_whole_joint_reference
     );
+    let rows = strength_comparison(sys);
+    let hold = crate::strength::HOLD_POSTURE_DEG;
+    let _ = writeln!(s, "### Isometric strength against Anderson et al. (2007)\n");
+    let _ = writeln!(
+        s,
+        "Full activation, isometric, each joint swept over its path-fit range with the others \
+         held at hip {:.0}°, knee {:.0}°, ankle {:.0}° (`pedalopt torque-angle` draws the same \
+         curves); the literature is young men's maximum voluntary torque, \
+         `T = c1 m g h cos(c2 (θ − c3))`, scaled with this model's rider ({:.1} kg, {:.2} m), \
+         band c1 ± 1 SD (`data/validation/anderson_2007_isometric_strength.toml`). Torques in \
+         N m, angles in degrees.\n",
+        hold[0], hold[1], hold[2], m.body_mass, m.file.rider.height
+    );
+    let _ = writeln!(
+        s,
+        "| action | model peak (at) | literature peak (band) at c3 ± SD | in band | model / literature at the range's start, middle, end |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for r in &rows {
+        let _ = writeln!(
+            s,
+            "| {} | {:.0} ({:.0}°) | {:.0} ({:.0}–{:.0}) at {:.0} ± {:.0}° | {} | {} |",
+            r.action,
+            r.model_peak,
+            r.model_peak_deg,
+            r.literature_peak,
+            r.literature_band[0],
+            r.literature_band[1],
+            r.literature_peak_deg,
+            r.literature_peak_deg_sd,
+            if r.peak_within_band() { "yes" } else { "no" },
+            (0..3)
+                .map(|k| format!(
+                    "{:.0}°: {:.0} / {:.0}",
+                    r.angles_deg[k], r.model_at[k], r.literature_at[k]
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    let _ = writeln!(s);
     let _ = writeln!(
         s,
         "### Fibre operating lengths over the reference revolution\n"
@@ -497,6 +645,41 @@ mod tests {
         let knee_at_tdc = |s: &System| passive_comparison(s, &rev[..1]).rows[0].muscles[1];
         let (k0, k1) = (knee_at_tdc(&base), knee_at_tdc(&soft));
         assert!(k0 < -10.0 && k1 > 0.5 * k0, "knee at TDC {k0} -> {k1} N m");
+    }
+
+    /// The literature curve peaks at c3 with c1 m g h inside its band, and the model's row is
+    /// the maximum of `strength::joint_strength` over the sweep (checked at the sweep's ends).
+    #[test]
+    fn strength_rows_follow_the_literature_formula_and_the_model() {
+        let (sys, _) = standard();
+        let rows = strength_comparison(&sys);
+        assert_eq!(rows.len(), 6);
+        let scale = sys.model.body_mass * 9.81 * sys.model.file.rider.height;
+        let dorsi = rows
+            .iter()
+            .find(|r| r.action == "ankle dorsiflexion")
+            .unwrap();
+        assert!((dorsi.literature_peak - 0.033 * scale).abs() < 1e-9);
+        assert!(dorsi.literature_band[0] < dorsi.literature_peak);
+        assert!(dorsi.literature_band[1] > dorsi.literature_peak);
+        for r in &rows {
+            assert!(
+                r.model_at.iter().all(|&t| t <= r.model_peak + 1e-9),
+                "{}",
+                r.action
+            );
+            assert!(
+                r.literature_at
+                    .iter()
+                    .all(|&t| t <= r.literature_peak + 1e-9)
+            );
+        }
+        // The sweep's end values are the strength module's.
+        let hold = crate::strength::HOLD_POSTURE_DEG.map(f64::to_radians);
+        let mut beta = hold;
+        beta[2] = sys.model.path_ranges[2][0];
+        let direct = crate::strength::joint_strength(&sys, &beta)[2][0].abs();
+        assert!((dorsi.model_at[0] - direct).abs() < 1e-9);
     }
 
     /// The shipped Riener & Edrich coefficients are the ones of S7 (spot values computed by

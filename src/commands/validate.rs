@@ -26,9 +26,8 @@ pub fn document(models: &[(String, crate::system::System)]) -> Result<String, St
     );
     let _ = writeln!(
         s,
-        "Not yet in this report (named so that nothing is taken as checked that is not): \
-         isometric strength against published torque–angle data (`pedalopt torque-angle` \
-         computes the model's; no literature data set is shipped yet), the pedal-force profile, \
+        "Not yet in this report (named so that nothing is taken as checked that is not): the \
+         pedal-force profile, \
          force effectiveness and upstroke force of predictive solutions against the reference \
          (`pedalopt solve` and `pedalopt study one` report them), and activation timing against \
          published pedaling EMG.\n"
