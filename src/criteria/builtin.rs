@@ -7,13 +7,16 @@
 
 use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
-use crate::muscle::contraction::tendon_force_rate;
+use crate::muscle::contraction::{
+    contractile_force, tendon_force_hessian, tendon_force_rate, tendon_force_rate_hessian,
+};
 use crate::muscle::energetics::{self, EnergeticsInput};
 use crate::point::{
     PointLayout, PointState, length_psi_derivative, muscle_psi_dependencies, psi_column,
 };
-use crate::skeleton::JOINT_MAP;
 use crate::skeleton::kinematics::pedal;
+use crate::skeleton::passive::passive_moment_hessians;
+use crate::skeleton::{JOINT_MAP, joint_to_segment_hessian};
 use crate::system::System;
 use std::sync::Arc;
 
@@ -247,8 +250,7 @@ impl Criterion for Stress {
             let ev = &p.muscles[id];
             let path = &p.paths[leg][m];
             let s = ev.tendon_force / mp.max_force;
-            let th =
-                crate::muscle::hessian::tendon_force_hessian(mp, p.fibre_length(id), path.length);
+            let th = tendon_force_hessian(mp, p.fibre_length(id), path.length);
             let deps = muscle_psi_dependencies(&mp.path);
             // Variables: 0 = l̃, then ψ_k; first and second derivatives of F.
             let mut vars = vec![p.layout.fibre_length + id];
@@ -356,25 +358,11 @@ impl Criterion for Metabolic {
                 p.fibre_length(id),
                 p.fibre_velocity(id),
             );
-            let (_, heat) = crate::muscle::hessian::smoothed_heat_hessian(
-                mp,
-                &p.system.model.energetics,
-                u,
-                a,
-                lf,
-                v,
-            );
-            // Work term −L_opt v F_CE(a, l̃, ṽ), F_CE = F_max (a f + d ṽ / v_max).
-            let (f, f_l, f_v, f_ll, f_lv, f_vv) =
-                crate::muscle::hessian::active_force_derivatives(mp, lf, v);
-            let fm = mp.max_force;
-            let damp = mp.damping / mp.max_velocity;
-            let fg = [fm * f, fm * a * f_l, fm * (a * f_v + damp)]; // (a, l, v)
-            let fh = [
-                [0.0, fm * f_l, fm * f_v],
-                [fm * f_l, fm * a * f_ll, fm * a * f_lv],
-                [fm * f_v, fm * a * f_lv, fm * a * f_vv],
-            ];
+            let (_, heat) =
+                energetics::smoothed_heat_hessian(mp, &p.system.model.energetics, u, a, lf, v);
+            // Work term −L_opt v F_CE(a, l̃, ṽ) [W], F_CE in newtons over (a, l̃, ṽ).
+            let ce = contractile_force(mp, a, lf, v, mp.max_force);
+            let (fg, fh) = (ce.gradient, ce.hessian);
             let lo = mp.optimal_length;
             let vars = [
                 l.excitation + id,
@@ -501,8 +489,7 @@ impl Criterion for ForceRate {
             let ldot: f64 = (0..3).map(|j| -path.moment_arm[j] * db[j]).sum();
             let (lf, vf) = (p.fibre_length(id), p.fibre_velocity(id));
             let (fdot, d) = tendon_force_rate(mp, lf, vf, path.length, ldot);
-            let h4 =
-                crate::muscle::hessian::tendon_force_rate_hessian(mp, lf, vf, path.length, ldot);
+            let h4 = tendon_force_rate_hessian(mp, lf, vf, path.length, ldot);
             let deps = muscle_psi_dependencies(&mp.path);
             // Variables z: l̃, ṽ, then (ψ_k, ψ̇_k) per dependency; J = ∂(l̃, ṽ, L, L̇)/∂z.
             let mut vars = vec![lay.fibre_length + id, lay.fibre_velocity + id];
@@ -611,34 +598,18 @@ impl Criterion for PassiveMoments {
     }
     fn add_hessian(&self, p: &PointState, factor: f64, h: &mut LocalHessian) {
         let r2 = self.reference * self.reference;
-        let deg = 180.0 / std::f64::consts::PI;
         for leg in 0..2 {
             let (m, dm) = &p.passive[leg];
-            let beta = p.beta[leg];
-            let phi = beta.map(|b| b * deg);
+            let d2m = passive_moment_hessians(&p.system.model.passive, &p.beta[leg]);
             // ∇_ψ M_j and ∇²_ψ M_j.
             for j in 0..3 {
                 let mut dpsi = [0.0; 3];
                 for k in 0..3 {
                     dpsi[k] = (0..3).map(|i| dm[j][i] * JOINT_MAP[i][k]).sum();
                 }
-                let mut d2beta = [[0.0; 3]; 3];
-                for &(sign, c0, c) in &p.system.model.passive[j].terms {
-                    let ev = sign * (c0 + c[0] * phi[0] + c[1] * phi[1] + c[2] * phi[2]).exp();
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            d2beta[a][b] += ev * c[a] * c[b] * deg * deg;
-                        }
-                    }
-                }
                 for k1 in 0..3 {
                     for k2 in k1..3 {
-                        let mut d2 = 0.0;
-                        for a in 0..3 {
-                            for b in 0..3 {
-                                d2 += JOINT_MAP[a][k1] * d2beta[a][b] * JOINT_MAP[b][k2];
-                            }
-                        }
+                        let d2 = joint_to_segment_hessian(&d2m[j], k1, k2);
                         let v = 2.0 / (r2 * p.period) * (dpsi[k1] * dpsi[k2] + m[j] * d2);
                         h.add(
                             psi_column(p.layout, leg, k1),

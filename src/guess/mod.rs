@@ -14,7 +14,7 @@
 
 use crate::muscle::activation::excitation_for_rate;
 use crate::muscle::contraction;
-use crate::muscle::curves::{force_length, force_velocity, long_fibre_factor, quadratic_elastic};
+use crate::muscle::curves::{ElasticElement, ForceLength, ForceVelocity, LongFibreFactor};
 use crate::point::PointLayout;
 use crate::reference::{Channel, ReferenceSet};
 use crate::skeleton::dynamics::inverse_dynamics;
@@ -172,12 +172,11 @@ pub fn static_optimisation(
         let l_norm = ((paths[m].length - mp.tendon_slack_length) / mp.optimal_length).max(0.3);
         let ldot: f64 = (0..3).map(|j| -paths[m].moment_arm[j] * dbeta[j]).sum();
         let v_norm = ldot / mp.optimal_length;
-        let (fiso, _) = force_length(l_norm, mp.width);
-        let (h, _) = long_fibre_factor(l_norm, mp.width);
-        let fv = force_velocity(v_norm, fiso, mp.arel * h, &contraction::fv_params(mp));
+        let (fiso, _) = ForceLength::of(mp).eval1(l_norm);
+        let (h, _) = LongFibreFactor::of(mp).eval1(l_norm);
+        let fv = ForceVelocity::of(mp).eval1(v_norm, fiso, mp.arel * h);
         fa[m] = mp.max_force * fv.f.max(0.0);
-        fp[m] =
-            mp.max_force * quadratic_elastic((l_norm - mp.parallel_slack) / mp.parallel_strain).0;
+        fp[m] = mp.max_force * ElasticElement::parallel(mp).eval1(l_norm).0;
     }
     // Inputs the QP cannot use, by muscle (a broken path polynomial or muscle parameters).
     let bad: Vec<String> = (0..n)

@@ -14,10 +14,16 @@
 //! ```
 //! `sp` = smooth positive part (`smooth::smooth_pos`), `h` = long-fibre factor.
 
+//!
+//! Each function's first and second derivatives are beside it: [`evaluate`] and
+//! [`contraction_hessian`], the tendon force's in [`evaluate`] and [`tendon_force_hessian`],
+//! [`tendon_force_rate`] and [`tendon_force_rate_hessian`]; the contractile element's force
+//! with its Hessian is [`contractile_force`] (also used by the metabolic criterion).
+
 use super::curves::{
-    ForceVelocityParams, force_length, force_velocity, long_fibre_factor, quadratic_elastic,
-    quadratic_elastic2,
+    ElasticElement, ForceLength, ForceVelocity, LongFibreFactor, QuadraticElastic,
 };
+use super::pennation::FibreProjection;
 use crate::model::MuscleParams;
 
 /// Everything the optimiser and the simulator need from one muscle at one instant.
@@ -47,13 +53,30 @@ pub struct ContractionEval {
     pub cos_pennation: f64,
 }
 
-/// Force–velocity parameters of a muscle.
-pub fn fv_params(m: &MuscleParams) -> ForceVelocityParams {
-    ForceVelocityParams {
-        arel: m.arel,
-        brel: m.brel,
-        eccentric_asymptote: m.eccentric_asymptote,
-        slope_factor: m.eccentric_slope_factor,
+/// The tendon at one (l̃, L_MTU), the primal computation every tendon-force function here
+/// shares: the fibre's projection ρ(l̃), the tendon length and its normalised extension.
+struct TendonAt {
+    projection: FibreProjection,
+    /// Tendon length L_SE = L_MTU − L_opt ρ [m].
+    length: f64,
+    /// Normalised extension x = (L_SE − L_slack)/(ε_SE L_slack).
+    extension: f64,
+    /// ε_SE L_slack [m].
+    extension_at_fmax: f64,
+}
+
+impl TendonAt {
+    #[inline]
+    fn new(m: &MuscleParams, l_norm: f64, mtu_length: f64) -> Self {
+        let projection = FibreProjection::at(m, l_norm);
+        let tendon = ElasticElement::tendon(m);
+        let length = mtu_length - m.optimal_length * projection.rho;
+        TendonAt {
+            projection,
+            length,
+            extension: tendon.extension(length),
+            extension_at_fmax: tendon.extension_at_fmax,
+        }
     }
 }
 
@@ -76,36 +99,28 @@ struct VelocityIndependent {
     dh: f64,
     arel: f64,
     damp: f64,
-    fv: ForceVelocityParams,
+    fv: ForceVelocity,
 }
 
 impl VelocityIndependent {
     fn new(m: &MuscleParams, a: f64, l_norm: f64, mtu_length: f64) -> Self {
-        // Pennation (constant thickness).
-        let s0 = m.pennation.sin();
-        let root = (l_norm * l_norm - s0 * s0).max(1e-12).sqrt(); // = l̃ cos φ
-        let cos_pen = root / l_norm;
-        let d_root = l_norm / root; // d(l̃ cos φ)/dl̃
-        let d_cos = s0 * s0 / (l_norm * l_norm * l_norm) / cos_pen; // dcosφ/dl̃
-
-        // Series elastic element.
-        let ext_at_fmax = m.tendon_strain * m.tendon_slack_length;
-        let l_se = mtu_length - m.optimal_length * root;
-        let (fse, dfse_dx) = quadratic_elastic((l_se - m.tendon_slack_length) / ext_at_fmax);
-        let dfse_dlse = dfse_dx / ext_at_fmax;
+        // Pennation (constant thickness) and series elastic element.
+        let tendon = TendonAt::new(m, l_norm, mtu_length);
+        let p = tendon.projection;
+        let (fse, dfse_dx) = QuadraticElastic::eval1(tendon.extension);
+        let dfse_dlse = dfse_dx / tendon.extension_at_fmax;
 
         // Parallel elastic element.
-        let (fpe, dfpe_dx) = quadratic_elastic((l_norm - m.parallel_slack) / m.parallel_strain);
-        let dfpe_dl = dfpe_dx / m.parallel_strain;
+        let (fpe, dfpe_dl) = ElasticElement::parallel(m).eval1(l_norm);
 
         // Contractile element: the velocity-independent factors.
-        let (fiso, dfiso) = force_length(l_norm, m.width);
-        let (h, dh) = long_fibre_factor(l_norm, m.width);
+        let (fiso, dfiso) = ForceLength::of(m).eval1(l_norm);
+        let (h, dh) = LongFibreFactor::of(m).eval1(l_norm);
         VelocityIndependent {
             a,
-            cos_pen,
-            d_root,
-            d_cos,
+            cos_pen: p.cos,
+            d_root: p.d_rho,
+            d_cos: p.d_cos,
             fse,
             dfse_dlse,
             fpe,
@@ -115,7 +130,7 @@ impl VelocityIndependent {
             dh,
             arel: m.arel * h,
             damp: m.damping / m.max_velocity,
-            fv: fv_params(m),
+            fv: ForceVelocity::of(m),
         }
     }
 
@@ -123,7 +138,7 @@ impl VelocityIndependent {
     /// [`evaluate`]'s `residual` and `d_residual[2]`.
     #[inline]
     fn residual(&self, v_norm: f64) -> (f64, f64) {
-        let fv = force_velocity(v_norm, self.fiso, self.arel, &self.fv);
+        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
         let fce = self.a * fv.f + self.damp * v_norm;
         let fibre = fce + self.fpe;
         let dfce_dv = self.a * fv.df_dv + self.damp;
@@ -133,7 +148,7 @@ impl VelocityIndependent {
     fn evaluate(&self, m: &MuscleParams, v_norm: f64) -> ContractionEval {
         let fmax = m.max_force;
         let dfse_dl = self.dfse_dlse * (-m.optimal_length * self.d_root);
-        let fv = force_velocity(v_norm, self.fiso, self.arel, &self.fv);
+        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
         let df_dl = fv.df_dfiso * self.dfiso + fv.df_darel * m.arel * self.dh;
         let a = self.a;
         let fce = a * fv.f + self.damp * v_norm;
@@ -186,13 +201,10 @@ pub fn tendon_force_rate(
     mtu_length: f64,
     mtu_velocity: f64,
 ) -> (f64, [f64; 4]) {
-    let s0 = m.pennation.sin();
-    let rho = (l_norm * l_norm - s0 * s0).max(1e-12).sqrt();
-    let drho = l_norm / rho;
-    let ddrho = -s0 * s0 / (rho * rho * rho);
-    let ext = m.tendon_strain * m.tendon_slack_length;
-    let l_se = mtu_length - m.optimal_length * rho;
-    let (_, e1, e2) = quadratic_elastic2((l_se - m.tendon_slack_length) / ext);
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let (drho, ddrho) = (tendon.projection.d_rho, tendon.projection.d2_rho);
+    let ext = tendon.extension_at_fmax;
+    let (_, e1, e2) = QuadraticElastic::eval2(tendon.extension);
     let f1 = m.max_force * e1 / ext; // dF/dL_SE
     let f2 = m.max_force * e2 / (ext * ext); // d²F/dL_SE²
     let l_se_dot = mtu_velocity - m.optimal_length * drho * v_norm;
@@ -204,6 +216,157 @@ pub fn tendon_force_rate(
         f1,
     ];
     (fdot, d)
+}
+
+/// Tendon force F_SE [N] and its second derivatives with respect to (l̃, L_MTU):
+/// `[[F_ll, F_lL], [F_lL, F_LL]]` (the first derivatives are [`evaluate`]'s
+/// `d_tendon_force`).
+pub fn tendon_force_hessian(m: &MuscleParams, l_norm: f64, mtu_length: f64) -> [[f64; 2]; 2] {
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let (drho, ddrho) = (tendon.projection.d_rho, tendon.projection.d2_rho);
+    let ext = tendon.extension_at_fmax;
+    let (_, e1, e2) = QuadraticElastic::eval2(tendon.extension);
+    let f1 = m.max_force * e1 / ext;
+    let f2 = m.max_force * e2 / (ext * ext);
+    let xl = -m.optimal_length * drho;
+    [
+        [f2 * xl * xl + f1 * (-m.optimal_length * ddrho), f2 * xl],
+        [f2 * xl, f2],
+    ]
+}
+
+/// The contractile element's force `F_CE = a f(ṽ; F_iso(l̃), A_rel h(l̃)) + d ṽ / v_max` with its
+/// gradient and Hessian over (a, l̃, ṽ), in the force unit asked for ([`contractile_force`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContractileForce {
+    pub value: f64,
+    /// ∂F_CE/∂(a, l̃, ṽ).
+    pub gradient: [f64; 3],
+    /// ∂²F_CE/∂(a, l̃, ṽ)².
+    pub hessian: [[f64; 3]; 3],
+}
+
+/// [`ContractileForce`] at (a, l̃, ṽ), scaled by `force_unit`: 1 gives units of F_max (for the
+/// equilibrium residual's Hessian), `m.max_force` gives newtons (for the metabolic
+/// criterion's work term). The scale multiplies first (`F_max · a · f_l`).
+pub fn contractile_force(
+    m: &MuscleParams,
+    a: f64,
+    l_norm: f64,
+    v_norm: f64,
+    force_unit: f64,
+) -> ContractileForce {
+    let (fiso, fiso1, fiso2) = ForceLength::of(m).eval2(l_norm);
+    let (h, h1, h2) = LongFibreFactor::of(m).eval2(l_norm);
+    let arel = m.arel * h;
+    let (a1, a2) = (m.arel * h1, m.arel * h2);
+    let curve = ForceVelocity::of(m);
+    let fv = curve.eval1(v_norm, fiso, arel);
+    let fh = curve.hessian(v_norm, fiso, arel);
+    // f(ṽ, F_iso(l̃), A(l̃)) and its derivatives over (l̃, ṽ).
+    let f = fv.f;
+    let f_l = fv.df_dfiso * fiso1 + fv.df_darel * a1;
+    let f_v = fv.df_dv;
+    let f_ll = fh[1][1] * fiso1 * fiso1
+        + 2.0 * fh[1][2] * fiso1 * a1
+        + fh[2][2] * a1 * a1
+        + fv.df_dfiso * fiso2
+        + fv.df_darel * a2;
+    let f_lv = fh[0][1] * fiso1 + fh[0][2] * a1;
+    let f_vv = fh[0][0];
+    let damp = m.damping / m.max_velocity;
+    let k = force_unit;
+    ContractileForce {
+        value: k * (a * f + damp * v_norm),
+        gradient: [k * f, k * a * f_l, k * (a * f_v + damp)],
+        hessian: [
+            [0.0, k * f_l, k * f_v],
+            [k * f_l, k * a * f_ll, k * a * f_lv],
+            [k * f_v, k * a * f_lv, k * a * f_vv],
+        ],
+    }
+}
+
+/// Second derivatives of [`evaluate`]'s force-equilibrium residual (units of F_max) with
+/// respect to (a, l̃, ṽ, L_MTU): the symmetric 4×4 matrix.
+pub fn contraction_hessian(
+    m: &MuscleParams,
+    a: f64,
+    l_norm: f64,
+    v_norm: f64,
+    mtu_length: f64,
+) -> [[f64; 4]; 4] {
+    // Pennation: cos φ(l̃) = ρ/l̃. SEE in units of F_max, as a function of
+    // x = (L − L_opt ρ − L_s)/ext.
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let p = tendon.projection;
+    let (cos, dcos, ddcos) = (p.cos, p.d_cos, p.d2_cos);
+    let ext = tendon.extension_at_fmax;
+    let (_, e1, e2) = QuadraticElastic::eval2(tendon.extension);
+    let x_l = -m.optimal_length * p.d_rho / ext;
+    let x_ll = -m.optimal_length * p.d2_rho / ext;
+    let x_lcap = 1.0 / ext;
+    // PEE.
+    let (fpe, pe1, pe2) = ElasticElement::parallel(m).eval2(l_norm);
+    // CE.
+    let ce = contractile_force(m, a, l_norm, v_norm, 1.0);
+    let (g, hc) = (ce.gradient, ce.hessian);
+    let fibre = ce.value + fpe; // CE + PE
+    let fibre_l = g[1] + pe1;
+    let fibre_v = g[2];
+    // r = E(x) − fibre · cos.
+    let r_aa = 0.0;
+    let r_al = -hc[0][1] * cos - g[0] * dcos;
+    let r_av = -hc[0][2] * cos;
+    let r_ll =
+        e2 * x_l * x_l + e1 * x_ll - (hc[1][1] + pe2) * cos - 2.0 * fibre_l * dcos - fibre * ddcos;
+    let r_lv = -hc[1][2] * cos - fibre_v * dcos;
+    let r_vv = -hc[2][2] * cos;
+    let r_lcap = e2 * x_l * x_lcap;
+    let r_capcap = e2 * x_lcap * x_lcap;
+    [
+        [r_aa, r_al, r_av, 0.0],
+        [r_al, r_ll, r_lv, r_lcap],
+        [r_av, r_lv, r_vv, 0.0],
+        [0.0, r_lcap, 0.0, r_capcap],
+    ]
+}
+
+/// Hessian of [`tendon_force_rate`] `Ḟ(l̃, ṽ, L, L̇)` over (l̃, ṽ, L, L̇).
+pub fn tendon_force_rate_hessian(
+    m: &MuscleParams,
+    l_norm: f64,
+    v_norm: f64,
+    mtu_length: f64,
+    mtu_velocity: f64,
+) -> [[f64; 4]; 4] {
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let p = tendon.projection;
+    let (r1, r2, r3) = (p.d_rho, p.d2_rho, p.d3_rho);
+    let ext = tendon.extension_at_fmax;
+    let lo = m.optimal_length;
+    let (_, e1, e2, e3) = QuadraticElastic::eval3(tendon.extension);
+    let (f1, f2, f3) = (
+        m.max_force * e1 / ext,
+        m.max_force * e2 / (ext * ext),
+        m.max_force * e3 / (ext * ext * ext),
+    );
+    let d = mtu_velocity - lo * r1 * v_norm;
+    let h_ll = f3 * (lo * r1) * (lo * r1) * d - f2 * lo * r2 * d
+        + 2.0 * f2 * lo * lo * r1 * r2 * v_norm
+        - f1 * lo * r3 * v_norm;
+    let h_lv = f2 * lo * lo * r1 * r1 - f1 * lo * r2;
+    let h_lcap = f3 * (-lo * r1) * d + f2 * (-lo * r2 * v_norm);
+    let h_lld = f2 * (-lo * r1);
+    let h_vcap = f2 * (-lo * r1);
+    let h_capcap = f3 * d;
+    let h_capld = f2;
+    [
+        [h_ll, h_lv, h_lcap, h_lld],
+        [h_lv, 0.0, h_vcap, 0.0],
+        [h_lcap, h_vcap, h_capcap, h_capld],
+        [h_lld, 0.0, h_capld, 0.0],
+    ]
 }
 
 /// Solve the equilibrium for the fibre velocity ṽ given (a, l̃, L_MTU) (forward simulation).
@@ -338,14 +501,12 @@ pub fn parameter_sensitivities(
     l_norm: f64,
     mtu_length: f64,
 ) -> ParameterSensitivities {
-    let s0 = m.pennation.sin();
-    let rho = (l_norm * l_norm - s0 * s0).max(1e-12).sqrt();
-    let ext_at_fmax = m.tendon_strain * m.tendon_slack_length;
-    let fibre_along_tendon = m.optimal_length * rho;
-    let x = (mtu_length - fibre_along_tendon - m.tendon_slack_length) / ext_at_fmax;
-    let (fse, dfse_dx) = quadratic_elastic(x);
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let rho = tendon.projection.rho;
+    let ext_at_fmax = tendon.extension_at_fmax;
+    let (fse, dfse_dx) = QuadraticElastic::eval1(tendon.extension);
     let dx_dlopt = -rho / ext_at_fmax;
-    let dx_dslack = -(mtu_length - fibre_along_tendon) / (ext_at_fmax * m.tendon_slack_length);
+    let dx_dslack = -tendon.length / (ext_at_fmax * m.tendon_slack_length);
     ParameterSensitivities {
         d_residual: [0.0, dfse_dx * dx_dlopt, dfse_dx * dx_dslack],
         d_tendon_force: [
@@ -413,6 +574,9 @@ pub fn isometric_solution(m: &MuscleParams, a: f64, mtu_length: f64) -> Option<I
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::finite_diff::{DerivativeStats, fd_reference};
+    use crate::muscle::tests::lcg;
+    use crate::muscle::tests::test_muscle;
 
     /// The equilibrium solve's residual (velocity-independent parts evaluated once) is the
     /// same arithmetic as [`evaluate`]: bit-identical values and ∂r/∂ṽ, pennated or not.
@@ -430,5 +594,130 @@ mod tests {
                 }
             }
         }
+    }
+    #[test]
+    fn contraction_and_tendon_hessians_match_fd_of_gradients() {
+        let mut st = 33u64;
+        let mut stats = DerivativeStats::default();
+        for &pen in &[0.0, 0.3] {
+            let m = test_muscle(pen);
+            for _ in 0..1500 {
+                let a = 0.01 + 0.99 * lcg(&mut st);
+                let l = 0.4 + 1.2 * lcg(&mut st);
+                let v = -8.0 + 11.0 * lcg(&mut st);
+                let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(&mut st) - 0.3);
+                if (l - 1.0).abs() < 1e-3 {
+                    continue; // h'' jumps at l̃ = 1
+                }
+                let x = [a, l, v, lmtu];
+                let h = contraction_hessian(&m, a, l, v, lmtu);
+                for j in 0..4 {
+                    let step = if j == 3 { 1e-7 } else { 1e-6 };
+                    for k in 0..4 {
+                        let g = |y: f64| {
+                            let mut z = x;
+                            z[j] = y;
+                            evaluate(&m, z[0], z[1], z[2], z[3]).d_residual[k]
+                        };
+                        stats.record(
+                            &format!("contraction H[{k}][{j}] at {x:?} pen {pen}"),
+                            h[k][j],
+                            fd_reference(g, x[j], step),
+                        );
+                    }
+                }
+                let th = tendon_force_hessian(&m, l, lmtu);
+                for (jj, j) in [1usize, 3].iter().enumerate() {
+                    let step = if *j == 3 { 1e-7 } else { 1e-6 };
+                    for kk in 0..2 {
+                        let g = |y: f64| {
+                            let mut z = x;
+                            z[*j] = y;
+                            evaluate(&m, z[0], z[1], z[2], z[3]).d_tendon_force[kk]
+                        };
+                        stats.record(
+                            &format!("tendon H[{kk}][{jj}]"),
+                            th[kk][jj],
+                            fd_reference(g, x[*j], step),
+                        );
+                    }
+                }
+            }
+        }
+        stats.assert_ok("contraction Hessian");
+    }
+
+    /// [`contractile_force`] in newtons: its value and gradient are [`evaluate`]'s `ce_force`
+    /// and `d_ce_force`, its Hessian the central differences of that gradient.
+    #[test]
+    fn contractile_force_matches_evaluate_and_fd() {
+        let mut st = 41u64;
+        let mut stats = DerivativeStats::default();
+        let m = test_muscle(0.0);
+        for _ in 0..1500 {
+            let a = 0.01 + 0.99 * lcg(&mut st);
+            let l = 0.4 + 1.2 * lcg(&mut st);
+            let v = -8.0 + 11.0 * lcg(&mut st);
+            if (l - 1.0).abs() < 1e-3 {
+                continue; // h'' jumps at l̃ = 1
+            }
+            let x = [a, l, v];
+            let ce = contractile_force(&m, a, l, v, m.max_force);
+            let e = evaluate(&m, a, l, v, 0.45);
+            assert_eq!(ce.value, e.ce_force, "F_CE at {x:?}");
+            for j in 0..3 {
+                let (analytic, first) = (ce.gradient[j], e.d_ce_force[j]);
+                assert!(
+                    (analytic - first).abs() <= 1e-12 * (1.0 + first.abs()),
+                    "dF_CE/dx{j} at {x:?}: {analytic} vs evaluate's {first}"
+                );
+                for k in 0..3 {
+                    let g = |y: f64| {
+                        let mut z = x;
+                        z[j] = y;
+                        evaluate(&m, z[0], z[1], z[2], 0.45).d_ce_force[k]
+                    };
+                    stats.record(
+                        &format!("F_CE H[{k}][{j}] at {x:?}"),
+                        ce.hessian[k][j],
+                        fd_reference(g, x[j], 1e-6),
+                    );
+                }
+            }
+        }
+        stats.assert_ok("contractile force");
+    }
+
+    #[test]
+    fn tendon_force_rate_hessian_matches_fd() {
+        let mut st = 77u64;
+        let mut stats = DerivativeStats::default();
+        for &pen in &[0.0, 0.3] {
+            let m = test_muscle(pen);
+            for _ in 0..1500 {
+                let l = 0.5 + 1.0 * lcg(&mut st);
+                let v = -8.0 + 11.0 * lcg(&mut st);
+                let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(&mut st) - 0.3);
+                let ldot = -0.5 + lcg(&mut st);
+                let y = [l, v, lmtu, ldot];
+                let hr = tendon_force_rate_hessian(&m, l, v, lmtu, ldot);
+                for j in 0..4 {
+                    let step = if j == 2 { 1e-7 } else { 1e-6 };
+                    for k in 0..4 {
+                        let gk = |t: f64| {
+                            let mut z = y;
+                            z[j] = t;
+                            tendon_force_rate(&m, z[0], z[1], z[2], z[3]).1[k]
+                        };
+                        stats.record(
+                            &format!("Fdot H[{k}][{j}] at {y:?}"),
+                            hr[k][j],
+                            fd_reference(gk, y[j], step),
+                        );
+                    }
+                }
+            }
+        }
+        stats.assert_ok("tendon force-rate Hessian");
     }
 }

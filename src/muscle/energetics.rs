@@ -16,8 +16,9 @@
 //! parts of ±ṽ), the ST cap `min` and the basal `max` with the primitives of
 //! [`crate::smooth`], widths given by the constants below.
 
+use super::curves::LongFibreFactor;
 use crate::model::{EnergeticsParams, MuscleParams};
-use crate::smooth::{smooth_max, smooth_min, smooth_pos};
+use crate::smooth::{smooth_max, smooth_min, smooth_pos, smooth_pos2};
 
 /// Smoothing width of the recruitment switch `max(u, (u+a)/2)` (excitation units).
 pub const RECRUITMENT_WIDTH: f64 = 0.002;
@@ -129,7 +130,7 @@ pub fn smoothed(
     let dea_dy = smooth_pos(0.5 * (a - u), RECRUITMENT_WIDTH).1;
     let dea_du = dea_dx + 0.5 * dea_dy;
     let dea_da = 0.5 * dea_dy;
-    // Long-fibre factor h(l̃) (C¹; see curves::long_fibre_factor).
+    // Long-fibre factor h(l̃) (C¹; see curves::LongFibreFactor).
     let (h, dh) = if x.l_norm > 1.0 {
         (x.fiso, x.d_fiso)
     } else {
@@ -184,4 +185,189 @@ pub fn smoothed(
         },
         grad,
     )
+}
+
+/// Gradient and Hessian of the smoothed Umberger heat rate `S m (AM + SL)` [W] (without the CE
+/// work term) with respect to (u, a, l̃, ṽ) — the second derivatives of
+/// [`smoothed`]'s heat part, same smoothing widths.
+pub fn smoothed_heat_hessian(
+    m: &MuscleParams,
+    e: &EnergeticsParams,
+    u: f64,
+    a: f64,
+    l_norm: f64,
+    v_norm: f64,
+) -> ([f64; 4], [[f64; 4]; 4]) {
+    let c = HeatCoefficients::of(m);
+    // Recruitment A = (u+a)/2 + sp((u−a)/2).
+    let (sp, sp1, sp2) = smooth_pos2(0.5 * (u - a), RECRUITMENT_WIDTH);
+    let ea = 0.5 * (u + a) + sp;
+    let ea_u = 0.5 + 0.5 * sp1;
+    // ½ (1 − sp'(x)) = ½ sp'(−x), without the cancellation of 1 − sp' for x ≫ δ.
+    let ea_a = 0.5 * smooth_pos(-0.5 * (u - a), RECRUITMENT_WIDTH).1;
+    let (ea_uu, ea_ua, ea_aa) = (0.25 * sp2, -0.25 * sp2, 0.25 * sp2);
+    // Long-fibre factor h(l̃): F_iso above optimal length.
+    let (h, h1, h2) = LongFibreFactor::of(m).eval2(l_norm);
+    // Heat as a function of w = (e, l, v): gradient g and Hessian hh (3×3).
+    let mut g = [0.0; 3];
+    let mut hh = [[0.0; 3]; 3];
+    // Activation–maintenance z = amh e^0.6 (0.4 + 0.6 h), floored smoothly at the basal rate.
+    let e06 = ea.powf(0.6);
+    let k = 0.4 + 0.6 * h;
+    let z = c.amh * e06 * k;
+    let z_e = 0.6 * c.amh * e06 / ea * k;
+    let z_ee = -0.24 * c.amh * e06 / (ea * ea) * k;
+    let z_l = c.amh * e06 * 0.6 * h1;
+    let z_ll = c.amh * e06 * 0.6 * h2;
+    let z_el = 0.36 * c.amh * e06 / ea * h1;
+    let (_, bp1, bp2) = smooth_pos2(z - e.basal_heat_rate, BASAL_WIDTH);
+    let zg = [z_e, z_l, 0.0];
+    let zh = [[z_ee, z_el, 0.0], [z_el, z_ll, 0.0], [0.0, 0.0, 0.0]];
+    for i in 0..3 {
+        g[i] += bp1 * zg[i];
+        for j in 0..3 {
+            hh[i][j] += bp2 * zg[i] * zg[j] + bp1 * zh[i][j];
+        }
+    }
+    // Shortening / lengthening.
+    let (n, n1, n2) = {
+        let (s, s1, s2) = smooth_pos2(-v_norm, VELOCITY_SWITCH_WIDTH);
+        (s, -s1, s2)
+    };
+    let (p, p1, p2) = smooth_pos2(v_norm, VELOCITY_SWITCH_WIDTH);
+    // y = n h over (l, v).
+    let y = n * h;
+    let yg = [h1 * n, h * n1]; // (l, v)
+    let yh = [[h2 * n, h1 * n1], [h1 * n1, h * n2]];
+    // ST with cap: (1−FT) α_ST cap(y) e², cap = y − sp(y − v_ST).
+    let (_, cp1, cp2) = smooth_pos2(y - c.vmax_st, CAP_WIDTH);
+    let cap = y - smooth_pos(y - c.vmax_st, CAP_WIDTH).0;
+    let (cap_y, cap_yy) = (1.0 - cp1, -cp2);
+    let kst = (1.0 - c.fast_twitch) * c.alpha_st;
+    let kft = c.fast_twitch * c.alpha_ft;
+    // st = kst cap e², ft = kft y e²: both = K(y) e² with K = kst cap + kft y.
+    let kk = kst * cap + kft * y;
+    let kk_y = kst * cap_y + kft;
+    let kk_yy = kst * cap_yy;
+    g[0] += 2.0 * kk * ea;
+    hh[0][0] += 2.0 * kk;
+    for i in 0..2 {
+        g[1 + i] += kk_y * yg[i] * ea * ea;
+        hh[0][1 + i] += 2.0 * kk_y * yg[i] * ea;
+        hh[1 + i][0] += 2.0 * kk_y * yg[i] * ea;
+        for j in 0..2 {
+            hh[1 + i][1 + j] += ea * ea * (kk_yy * yg[i] * yg[j] + kk_y * yh[i][j]);
+        }
+    }
+    // Lengthening α_L p h e.
+    let al = c.alpha_l;
+    g[0] += al * p * h;
+    g[1] += al * p * h1 * ea;
+    g[2] += al * p1 * h * ea;
+    hh[0][1] += al * p * h1;
+    hh[1][0] += al * p * h1;
+    hh[0][2] += al * p1 * h;
+    hh[2][0] += al * p1 * h;
+    hh[1][1] += al * p * h2 * ea;
+    hh[1][2] += al * p1 * h1 * ea;
+    hh[2][1] += al * p1 * h1 * ea;
+    hh[2][2] += al * p2 * h * ea;
+    // Scale by S m and chain e(u, a).
+    let s = e.aerobic_scaling * m.mass;
+    let mut grad = [0.0; 4];
+    let mut hess = [[0.0; 4]; 4];
+    // w-index of x-index: x = (u, a, l, v) → e for 0,1; l → 1; v → 2.
+    let dw = |xi: usize| -> [f64; 3] {
+        match xi {
+            0 => [ea_u, 0.0, 0.0],
+            1 => [ea_a, 0.0, 0.0],
+            2 => [0.0, 1.0, 0.0],
+            _ => [0.0, 0.0, 1.0],
+        }
+    };
+    for i in 0..4 {
+        let wi = dw(i);
+        grad[i] = s * (0..3).map(|a_| g[a_] * wi[a_]).sum::<f64>();
+        for j in 0..4 {
+            let wj = dw(j);
+            let mut v = 0.0;
+            for a_ in 0..3 {
+                for b_ in 0..3 {
+                    v += wi[a_] * hh[a_][b_] * wj[b_];
+                }
+            }
+            let e2 = match (i, j) {
+                (0, 0) => ea_uu,
+                (0, 1) | (1, 0) => ea_ua,
+                (1, 1) => ea_aa,
+                _ => 0.0,
+            };
+            v += g[0] * e2;
+            hess[i][j] = s * v;
+        }
+    }
+    (grad, hess)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::finite_diff::{DerivativeStats, fd_reference};
+    use crate::muscle::curves::ForceLength;
+    use crate::muscle::tests::{lcg, test_muscle};
+
+    #[test]
+    fn heat_hessian_matches_fd() {
+        let m = test_muscle(0.0);
+        let en = EnergeticsParams {
+            aerobic_scaling: 1.5,
+            basal_heat_rate: 1.0,
+        };
+        let mut st = 77u64;
+        let mut stats = DerivativeStats::default();
+        for _ in 0..1500 {
+            let u = 0.01 + 0.99 * lcg(&mut st);
+            let a = 0.01 + 0.99 * lcg(&mut st);
+            let l = 0.5 + 1.0 * lcg(&mut st);
+            let v = -8.0 + 11.0 * lcg(&mut st);
+            if (l - 1.0).abs() < 1e-3 {
+                continue;
+            }
+            let x = [u, a, l, v];
+            let (g, h) = smoothed_heat_hessian(&m, &en, u, a, l, v);
+            for j in 0..4 {
+                // Value check of the gradient against FD of the heat part.
+                let heat = |y: f64| {
+                    let mut z = x;
+                    z[j] = y;
+                    let (fiso, dfiso) = ForceLength::of(&m).eval1(z[2]);
+                    let inp = EnergeticsInput {
+                        excitation: z[0],
+                        activation: z[1],
+                        l_norm: z[2],
+                        v_norm: z[3],
+                        ce_force: 0.0,
+                        fiso,
+                        d_fiso: dfiso,
+                    };
+                    let r = smoothed(&m, &en, &inp).0;
+                    r.activation_maintenance + r.shortening_lengthening
+                };
+                stats.record("heat gradient", g[j], fd_reference(heat, x[j], 1e-6));
+                for k in 0..4 {
+                    let gk = |y: f64| {
+                        let mut z = x;
+                        z[j] = y;
+                        smoothed_heat_hessian(&m, &en, z[0], z[1], z[2], z[3]).0[k]
+                    };
+                    stats.record(
+                        &format!("heat H[{k}][{j}] at {x:?}"),
+                        h[k][j],
+                        fd_reference(gk, x[j], 1e-6),
+                    );
+                }
+            }
+        }
+        stats.assert_ok("heat Hessian");
+    }
 }

@@ -1,12 +1,16 @@
 //! Hill-type muscle (Umberger, Gerritsen & Martin 2003): activation dynamics, contraction
-//! dynamics, energetics. Every function the optimiser differentiates returns its analytic
-//! derivatives and is tested against central finite differences (tests at the bottom).
+//! dynamics, energetics. Every function the optimiser differentiates has its first and second
+//! derivatives beside it, in the same file, and is tested there against central finite
+//! differences: the curves one file each in [`curves`], the pennation geometry in
+//! [`pennation`], the equilibrium residual, tendon force and force rate in [`contraction`],
+//! the metabolic rate in [`energetics`]. The tests below exercise the contraction model and
+//! the energetics as a whole.
 
 pub mod activation;
 pub mod contraction;
 pub mod curves;
 pub mod energetics;
-pub mod hessian;
+pub mod pennation;
 
 #[cfg(test)]
 pub(crate) mod tests {
@@ -14,6 +18,15 @@ pub(crate) mod tests {
     use super::energetics::{EnergeticsInput, exact, smoothed};
     use crate::finite_diff::{DerivativeStats, fd_reference};
     use crate::model::{EnergeticsParams, MuscleParams, PathPolynomial};
+
+    /// Deterministic pseudo-random numbers in [0, 1) for the muscle model's tests (no RNG
+    /// dependency in unit tests).
+    pub(crate) fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
 
     pub(crate) fn test_muscle(pennation: f64) -> MuscleParams {
         MuscleParams {
@@ -43,13 +56,6 @@ pub(crate) mod tests {
                 coefficients: [vec![], vec![0.01], vec![]],
             },
         }
-    }
-
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
     #[test]
@@ -218,7 +224,7 @@ pub(crate) mod tests {
                     let mut z = x;
                     z[k] = y;
                     // Keep F_iso consistent with l̃ when l̃ is perturbed.
-                    let (fiso, dfiso) = crate::muscle::curves::force_length(z[2], m.width);
+                    let (fiso, dfiso) = super::curves::ForceLength::of(&m).eval1(z[2]);
                     let inp = EnergeticsInput {
                         excitation: z[0],
                         activation: z[1],

@@ -11,10 +11,11 @@
 
 use super::{PedalingDae, rows};
 use crate::criteria::{LocalHessian, all_pairs};
-use crate::muscle::hessian::{contraction_hessian, tendon_force_hessian};
+use crate::muscle::contraction::{contraction_hessian, tendon_force_hessian};
 use crate::point::{PointState, length_psi_derivative, psi_column};
 use crate::skeleton::hessian::{crank_hessian, leg_hessian, loop_closure_hessian};
-use crate::skeleton::{JOINT_MAP, Leg, leg_angles};
+use crate::skeleton::passive::passive_moment_hessians;
+use crate::skeleton::{JOINT_MAP, Leg, joint_to_segment_hessian, leg_angles};
 use std::cell::RefCell;
 
 thread_local! {
@@ -138,25 +139,12 @@ impl PedalingDae {
             });
             h.add_block(&map11, &he, 1.0);
             // Joint-moment definitions: c_j = τ_j − Σ_m r_mj F_m − M_j(β).
-            let (_, _) = (&ps.passive[li].0, &ps.passive[li].1);
-            let beta = ps.beta[li];
-            let deg = 180.0 / std::f64::consts::PI;
-            let phi = beta.map(|b| b * deg);
+            let passive_hessians = passive_moment_hessians(&sys.model.passive, &ps.beta[li]);
             let mut hpsi = [[0.0; 3]; 3];
             for j in 0..3 {
                 let mu = w_path[rows::TORQUE + 3 * li + j];
                 if mu == 0.0 {
                     continue;
-                }
-                // Passive moment Hessian in β, mapped to ψ.
-                let mut d2b = [[0.0; 3]; 3];
-                for &(sign, c0e, c) in &sys.model.passive[j].terms {
-                    let ev = sign * (c0e + c[0] * phi[0] + c[1] * phi[1] + c[2] * phi[2]).exp();
-                    for aa in 0..3 {
-                        for bb in 0..3 {
-                            d2b[aa][bb] += ev * c[aa] * c[bb] * deg * deg;
-                        }
-                    }
                 }
                 for m in 0..n {
                     let mp = &sys.model.muscles[m];
@@ -200,28 +188,17 @@ impl PedalingDae {
                     // Map β → ψ (β = B ψ + b) and add −μ G.
                     for k1 in 0..3 {
                         for k2 in 0..3 {
-                            let mut s = 0.0;
-                            for aa in 0..3 {
-                                for bb in 0..3 {
-                                    s += JOINT_MAP[aa][k1] * g[aa][bb] * JOINT_MAP[bb][k2];
-                                }
-                            }
-                            hpsi[k1][k2] -= mu * s;
+                            hpsi[k1][k2] -= mu * joint_to_segment_hessian(&g, k1, k2);
                         }
                         let s: f64 = (0..3).map(|aa| JOINT_MAP[aa][k1] * g[aa][3]).sum();
                         h.add(c0 + k1, l.fibre_length + id, -mu * s);
                     }
                     h.add(l.fibre_length + id, l.fibre_length + id, -mu * g[3][3]);
                 }
+                // Passive moment Hessian in β, mapped to ψ.
                 for k1 in 0..3 {
                     for k2 in 0..3 {
-                        let mut s = 0.0;
-                        for aa in 0..3 {
-                            for bb in 0..3 {
-                                s += JOINT_MAP[aa][k1] * d2b[aa][bb] * JOINT_MAP[bb][k2];
-                            }
-                        }
-                        hpsi[k1][k2] -= mu * s;
+                        hpsi[k1][k2] -= mu * joint_to_segment_hessian(&passive_hessians[j], k1, k2);
                     }
                 }
             }

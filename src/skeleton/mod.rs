@@ -141,6 +141,19 @@ impl Skeleton {
 /// `B` of `β = B ψ + b` as a matrix (row = joint, column = segment of the leg).
 pub const JOINT_MAP: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [1.0, -1.0, 0.0], [0.0, -1.0, 1.0]];
 
+/// Entry (k1, k2) of `Bᵀ H B` ([`JOINT_MAP`] = B): a second derivative over the joint angles β
+/// (the upper-left 3×3 block of `h`) taken over the leg's segment angles ψ (β is linear in ψ).
+#[inline]
+pub fn joint_to_segment_hessian<const N: usize>(h: &[[f64; N]; N], k1: usize, k2: usize) -> f64 {
+    let mut s = 0.0;
+    for a in 0..3 {
+        for b in 0..3 {
+            s += JOINT_MAP[a][k1] * h[a][b] * JOINT_MAP[b][k2];
+        }
+    }
+    s
+}
+
 /// Split `q` into a leg's three angles.
 #[inline]
 pub fn leg_angles(q: &[f64], leg: Leg) -> [f64; 3] {

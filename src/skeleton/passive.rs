@@ -5,24 +5,50 @@
 
 use crate::model::PassiveMoment;
 
+/// Degrees per radian (the fitted exponents take φ in degrees).
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// The primal computation the moments and both derivatives share: every exponential term
+/// `sign · exp(c0 + c · φ)` at `beta`, with its joint j and its coefficients c.
+fn exponential_terms<'a>(
+    p: &'a [PassiveMoment; 3],
+    beta: &[f64; 3],
+) -> impl Iterator<Item = (usize, f64, &'a [f64; 3])> + 'a {
+    let phi = [beta[0] * DEG, beta[1] * DEG, beta[2] * DEG];
+    (0..3).flat_map(move |j| {
+        p[j].terms.iter().map(move |(sign, c0, c)| {
+            let e = sign * (c0 + c[0] * phi[0] + c[1] * phi[1] + c[2] * phi[2]).exp();
+            (j, e, c)
+        })
+    })
+}
+
 /// Passive moments (hip, knee, ankle) [N m] at joint angles `beta` [rad], and the Jacobian
 /// `∂M_j/∂β_k` [N m/rad].
 pub fn passive_moments(p: &[PassiveMoment; 3], beta: &[f64; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
-    let deg = 180.0 / std::f64::consts::PI;
-    let phi = [beta[0] * deg, beta[1] * deg, beta[2] * deg];
-    let mut m = [0.0; 3];
+    let mut m = [p[0].constant, p[1].constant, p[2].constant];
     let mut dm = [[0.0; 3]; 3];
-    for j in 0..3 {
-        m[j] = p[j].constant;
-        for &(sign, c0, c) in &p[j].terms {
-            let e = sign * (c0 + c[0] * phi[0] + c[1] * phi[1] + c[2] * phi[2]).exp();
-            m[j] += e;
-            for k in 0..3 {
-                dm[j][k] += e * c[k] * deg;
-            }
+    for (j, e, c) in exponential_terms(p, beta) {
+        m[j] += e;
+        for k in 0..3 {
+            dm[j][k] += e * c[k] * DEG;
         }
     }
     (m, dm)
+}
+
+/// The second derivatives of [`passive_moments`]: `∂²M_j/∂β_a∂β_b` [N m/rad²], indexed
+/// `[j][a][b]`.
+pub fn passive_moment_hessians(p: &[PassiveMoment; 3], beta: &[f64; 3]) -> [[[f64; 3]; 3]; 3] {
+    let mut d2m = [[[0.0; 3]; 3]; 3];
+    for (j, e, c) in exponential_terms(p, beta) {
+        for a in 0..3 {
+            for b in 0..3 {
+                d2m[j][a][b] += e * c[a] * c[b] * DEG * DEG;
+            }
+        }
+    }
+    d2m
 }
 
 #[cfg(test)]
@@ -51,14 +77,26 @@ mod tests {
                 (-40.0 + 70.0 * rnd()).to_radians(),
             ];
             let (_, dm) = passive_moments(&model.passive, &beta);
+            let d2m = passive_moment_hessians(&model.passive, &beta);
             for j in 0..3 {
                 for k in 0..3 {
-                    let f = |x: f64| {
+                    let at = |x: f64| {
                         let mut b = beta;
                         b[k] = x;
-                        passive_moments(&model.passive, &b).0[j]
+                        passive_moments(&model.passive, &b)
                     };
-                    stats.record("passive", dm[j][k], fd_reference(f, beta[k], 1e-4));
+                    stats.record(
+                        "passive",
+                        dm[j][k],
+                        fd_reference(|x| at(x).0[j], beta[k], 1e-4),
+                    );
+                    for a in 0..3 {
+                        stats.record(
+                            "passive second derivative",
+                            d2m[j][a][k],
+                            fd_reference(|x| at(x).1[j][a], beta[k], 1e-4),
+                        );
+                    }
                 }
             }
         }
