@@ -6,7 +6,7 @@
 use crate::nlp::check::{CheckReport, check_derivatives};
 use crate::solve::{GuessSource, SolveSettings, build_nlp};
 use crate::transcription::{Dae, Scheme};
-use std::path::Path;
+use std::path::PathBuf;
 
 /// Finite-difference step of local variable j: 1e-5 of its typical magnitude.
 pub fn fd_step(scale: f64) -> f64 {
@@ -103,13 +103,30 @@ pub fn print_report(label: &str, r: &CheckReport) -> bool {
     r.passed()
 }
 
-pub fn run(
-    model: &Path,
-    criterion: &str,
-    exponent: Option<f64>,
-    nodes: usize,
-    scheme: Scheme,
-) -> Result<i32, String> {
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct CheckDerivativesArgs {
+    pub model: PathBuf,
+    /// A preset, a criterion file, or `all`.
+    #[arg(long)]
+    pub criterion: String,
+    #[arg(long)]
+    pub exponent: Option<f64>,
+    #[arg(long, default_value_t = 4)]
+    pub nodes: usize,
+    #[arg(long, default_value = "hermite-simpson")]
+    pub scheme: Scheme,
+}
+
+pub fn run(args: &CheckDerivativesArgs) -> Result<i32, String> {
+    let (model, criterion, exponent, nodes, scheme) = (
+        args.model.as_path(),
+        args.criterion.as_str(),
+        args.exponent,
+        args.nodes,
+        args.scheme,
+    );
     if nodes < 2 {
         return Err("--nodes must be at least 2".into());
     }

@@ -5,7 +5,7 @@ use crate::skeleton::Leg;
 use crate::skeleton::kinematics::leg_inverse_kinematics;
 use crate::system::System;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::PathBuf;
 
 /// Joint-angle ranges [deg] over a revolution when the foot follows the reference pedal-angle
 /// profile (SPEC §7); `None` where the leg cannot reach the pedal.
@@ -159,9 +159,16 @@ pub fn summary(sys: &System, reference: &ReferenceSet) -> String {
     s
 }
 
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct CheckModelArgs {
+    pub model: PathBuf,
+}
+
 /// Run the command: print the summary, exit 0; invalid files are errors (exit 2 in main).
-pub fn run(model_path: &Path) -> Result<i32, String> {
-    let sys = super::load_system(model_path)?;
+pub fn run(args: &CheckModelArgs) -> Result<i32, String> {
+    let sys = super::load_system(&args.model)?;
     let reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
     print!("{}", summary(&sys, &reference));
     Ok(0)

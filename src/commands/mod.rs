@@ -6,10 +6,12 @@ pub mod anneal;
 pub mod check_derivatives;
 pub mod check_model;
 pub mod compare;
+pub mod fit_paths;
 pub mod reference;
 pub mod simulate;
 pub mod solve;
 pub mod split_model;
+pub mod study;
 pub mod torque_angle;
 pub mod verify;
 

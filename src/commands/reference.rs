@@ -6,9 +6,22 @@
 use crate::io::csv::{Table, write_csv};
 use crate::io::plot::{Band, Figure, Panel, write_svg};
 use std::fmt::Write;
-use std::path::Path;
+use std::path::PathBuf;
 
-pub fn run(model: &Path, out: &Path, force: bool) -> Result<i32, String> {
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct ReferenceArgs {
+    pub model: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing result directory --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(args: &ReferenceArgs) -> Result<i32, String> {
+    let (model, out, force) = (args.model.as_path(), args.out.as_path(), args.force);
     let sys = super::load_system(model)?;
     let result_dir = crate::io::result_dir::ResultDir::prepare(out, force, "--out")?;
     let target = out;

@@ -5,7 +5,7 @@ use crate::io::csv::{Table, write_csv};
 use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
 use crate::strength::{StrengthGrid, joint_strength};
 use serde::Serialize;
-use std::path::Path;
+use std::path::PathBuf;
 
 pub use crate::strength::HOLD_POSTURE_DEG;
 
@@ -35,7 +35,28 @@ pub struct TorqueAngleSummary {
     pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
-pub fn run(model: &Path, out: &Path, step_deg: f64, force: bool) -> Result<i32, String> {
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct TorqueAngleArgs {
+    pub model: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Grid step [deg].
+    #[arg(long, default_value_t = 5.0)]
+    pub step: f64,
+    /// Replace an existing result directory --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(args: &TorqueAngleArgs) -> Result<i32, String> {
+    let (model, out, step_deg, force) = (
+        args.model.as_path(),
+        args.out.as_path(),
+        args.step,
+        args.force,
+    );
     if !(step_deg.is_finite() && step_deg >= 1.0) {
         return Err(format!("--step must be at least 1 degree (got {step_deg})"));
     }

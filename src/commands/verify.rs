@@ -6,7 +6,7 @@ use super::solve::SolutionFile;
 use crate::point::PointLayout;
 use crate::simulate::{Excitation, InitialState, IntegratorSettings, SimulationOptions, simulate};
 use serde::Serialize;
-use std::path::Path;
+use std::path::PathBuf;
 
 /// Deviations of the re-simulation from the solution at the solution's points.
 #[derive(Debug, Clone, Serialize)]
@@ -153,7 +153,19 @@ pub fn verify(
     })
 }
 
-pub fn run(dir: &Path, model_override: Option<&Path>) -> Result<i32, String> {
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct VerifyArgs {
+    /// A result directory (or its solution.json).
+    pub solution: PathBuf,
+    /// Model file (default: the one recorded in the solution).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+pub fn run(args: &VerifyArgs) -> Result<i32, String> {
+    let (dir, model_override) = (args.solution.as_path(), args.model.as_deref());
     use crate::io::result_dir;
     let file = SolutionFile::file_of(dir);
     if dir.is_dir() && !dir.join("summary.json").is_file() {
