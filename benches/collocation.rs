@@ -33,11 +33,16 @@
 //! Times are wall-clock on whatever machine runs this; the solves are single-threaded (Ipopt
 //! and MUMPS serial, evaluations serial).
 
+// The finite-difference Jacobian is test code (tests/support/), shared through its path.
+#[allow(dead_code)]
+#[path = "../tests/support/fd_jacobian.rs"]
+mod fd_jacobian;
+
+use fd_jacobian::{FdJacobian, FdScheme};
 use pedalopt::commands::load_system;
 use pedalopt::commands::solve::default_ipopt;
 use pedalopt::criteria::CriterionConfig;
 use pedalopt::nlp::CollocationNlp;
-use pedalopt::nlp::fd_jacobian::{FdJacobian, FdScheme};
 use pedalopt::ocp::PedalingDae;
 use pedalopt::reference::ReferenceSet;
 use pedalopt::solve::{GuessSource, SolveSettings, build_nlp};

@@ -1,5 +1,5 @@
 //! Known-answer optimal control problems solved through the production path: a [`Dae`] from
-//! `transcription::test_problems`, [`Transcription`] (trapezoidal or Hermite–Simpson),
+//! `tests/support/test_problems.rs`, [`Transcription`] (trapezoidal or Hermite–Simpson),
 //! [`CollocationNlp`] and the Ipopt adapter `solver::solve`, with nothing special-cased.
 //!
 //! The checks are convergence checks, not loose thresholds: for each problem and scheme the
@@ -18,16 +18,16 @@
 //! controls and, where the problem has true controls, with midpoint controls interpolated
 //! linearly ([`Dae::controls`], as the pedaling problem declares its excitations).
 //!
-//! The problems and their derivations are documented in `src/transcription/test_problems.rs`.
+//! The problems and their derivations are documented in `tests/support/test_problems.rs`.
+
+mod support;
 
 use pedalopt::nlp::CollocationNlp;
 use pedalopt::nlp::check::check_derivatives;
-use pedalopt::nlp::fd_jacobian::{FdJacobianNlp, FdScheme};
 use pedalopt::solver::{IpoptSettings, NlpProblem, SolveReport, solve};
-use pedalopt::transcription::test_problems::{
-    DoubleIntegrator, MaxRangeBrachistochrone, PeriodicOscillator,
-};
 use pedalopt::transcription::{Dae, Scheme, Transcription};
+use support::fd_jacobian::{FdJacobianNlp, FdScheme};
+use support::test_problems::{DoubleIntegrator, MaxRangeBrachistochrone, PeriodicOscillator};
 
 /// Which Hessian of the Lagrangian Ipopt uses: every test problem provides an exact one; the
 /// pedaling problem currently runs with L-BFGS.

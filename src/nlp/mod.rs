@@ -1,11 +1,12 @@
 //! The NLP layer: the solver-agnostic problem trait ([`NlpProblem`]), the transcribed
 //! collocation problem as an [`NlpProblem`] with scaling and named diagnostics
-//! ([`CollocationNlp`]), whole-problem derivative checks ([`check`]), and a column-coloured
-//! finite-difference Jacobian for comparisons ([`fd_jacobian`]; never the default path).
+//! ([`CollocationNlp`]) and whole-problem derivative checks ([`check`], behind
+//! `pedalopt check-derivatives`). The column-coloured finite-difference Jacobian that the
+//! tests and `benches/collocation.rs` compare against is test code and lives with the tests
+//! (`tests/support/fd_jacobian.rs`).
 
 pub mod check;
 mod collocation;
-pub mod fd_jacobian;
 pub use collocation::CollocationNlp;
 
 /// A smooth NLP  min f(x)  s.t.  g_l <= g(x) <= g_u,  x_l <= x <= x_u.

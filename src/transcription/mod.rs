@@ -53,7 +53,6 @@
 
 mod assemble;
 pub mod resample;
-pub mod test_problems;
 pub use assemble::Transcription;
 pub use resample::{MeshSolution, resample};
 

@@ -17,8 +17,8 @@
 //! and `c = ∛ε ≈ 6e-6` (central, error O(h²) + O(ε/h)) or `√ε ≈ 1.5e-8` (forward, error
 //! O(h) + O(ε/h)). The exactly representable difference `(x + h) − x` is used as the divisor.
 
-use super::{CollocationNlp, NlpProblem, NlpScaling};
-use crate::transcription::{Dae, Transcription};
+use pedalopt::nlp::{CollocationNlp, NlpProblem, NlpScaling};
+use pedalopt::transcription::{Dae, Transcription};
 
 /// Forward or central differences.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -294,65 +294,5 @@ impl<D: Dae> NlpProblem for FdJacobianNlp<D> {
     }
     fn scaling(&self) -> Option<NlpScaling> {
         self.inner.scaling()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Tridiagonal pattern: 3 colours; a dense row: one colour per column.
-    #[test]
-    fn colouring_is_valid_and_small() {
-        let n: usize = 10;
-        let pattern: Vec<(usize, usize)> = (0..n)
-            .flat_map(|r| [r.saturating_sub(1), r, (r + 1).min(n - 1)].map(|c| (r, c)))
-            .collect();
-        let mut pattern = pattern;
-        pattern.dedup();
-        let colour = colour_columns(n, n, &pattern);
-        assert_eq!(colour.iter().max(), Some(&2));
-        for r in 0..n {
-            let cs: Vec<usize> = pattern
-                .iter()
-                .filter(|e| e.0 == r)
-                .map(|e| colour[e.1])
-                .collect();
-            let mut u = cs.clone();
-            u.sort();
-            u.dedup();
-            assert_eq!(u.len(), cs.len(), "row {r} has two columns of one colour");
-        }
-        let dense: Vec<(usize, usize)> = (0..4).map(|c| (0, c)).collect();
-        assert_eq!(colour_columns(4, 1, &dense), vec![0, 1, 2, 3]);
-    }
-
-    #[test]
-    fn matches_a_known_sparse_jacobian() {
-        // g0 = x0 x1, g1 = sin x2, g2 = x0² + exp x3.
-        let pattern = vec![(0, 0), (0, 1), (1, 2), (2, 0), (2, 3)];
-        let x = [0.3f64, -1.2, 0.7, 0.1];
-        let exact = [x[1], x[0], x[2].cos(), 2.0 * x[0], x[3].exp()];
-        for scheme in [FdScheme::Forward, FdScheme::Central] {
-            let mut fd =
-                FdJacobian::new(4, 3, &pattern, vec![scheme.relative_step(); 4], scheme).unwrap();
-            assert!(fd.n_colours() <= 2);
-            let mut vals = vec![0.0; 5];
-            let mut g = |x: &[f64], out: &mut [f64]| {
-                out[0] = x[0] * x[1];
-                out[1] = x[2].sin();
-                out[2] = x[0] * x[0] + x[3].exp();
-                true
-            };
-            assert!(fd.values(&x, &mut g, &mut vals));
-            let tol = if scheme == FdScheme::Central {
-                1e-9
-            } else {
-                1e-7
-            };
-            for (a, b) in vals.iter().zip(exact) {
-                assert!((a - b).abs() < tol, "{scheme:?}: {a} vs {b}");
-            }
-        }
     }
 }

@@ -18,7 +18,7 @@
 //! linearly, as the pedaling problem does) or leave the midpoint controls free (separated
 //! Hermite–Simpson, the default here).
 
-use super::{Boundary, Dae, IntegrandRole, PointOutput, Scheme, Transcription};
+use pedalopt::transcription::{Boundary, Dae, IntegrandRole, PointOutput, Scheme, Transcription};
 use std::f64::consts::PI;
 
 const INF: f64 = f64::INFINITY;

@@ -1,0 +1,10 @@
+//! Test-only code shared by the integration tests that need it (`mod support;`) and by
+//! `benches/collocation.rs` (through `#[path]`): small optimal control problems with known
+//! answers, and a column-coloured finite-difference Jacobian to compare the hand-derived one
+//! against. Neither is part of the library: the solve path never uses finite differences.
+
+// Each test binary uses only part of this.
+#![allow(dead_code)]
+
+pub mod fd_jacobian;
+pub mod test_problems;
