@@ -232,7 +232,7 @@ pub fn build_nlp_with_terms(
     }
     let dae = PedalingDae::new(sys.clone(), terms);
     let layout = dae.layout;
-    let n_states = crate::transcription::Dae::states(&dae).len();
+    let n_states = crate::transcription::Dae::structure(&dae).states.len();
     let mut offsets = vec![0.0; n_states];
     offsets[0] = 2.0 * std::f64::consts::PI;
     let period = sys.model.task.period();

@@ -16,7 +16,7 @@
 //! (the pedaling problem's current mode); the exact Hessians themselves are checked against
 //! finite differences of the Lagrangian's gradient. Hermite–Simpson is run with free midpoint
 //! controls and, where the problem has true controls, with midpoint controls interpolated
-//! linearly ([`Dae::controls`], as the pedaling problem declares its excitations).
+//! linearly ([`DaeStructure::controls`], as the pedaling problem declares its excitations).
 //!
 //! The problems and their derivations are documented in `tests/support/test_problems.rs`.
 

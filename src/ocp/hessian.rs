@@ -306,7 +306,7 @@ impl PedalingDae {
         w_int: &[f64],
         out: &mut [f64],
     ) -> bool {
-        let Some(pattern) = &self.hessian_pattern else {
+        let Some(pattern) = &self.structure.hessian_pattern else {
             return false;
         };
         if x.iter().any(|v| !v.is_finite()) {

@@ -43,7 +43,7 @@ use crate::skeleton::dynamics::{crank_residual, leg_residual};
 use crate::skeleton::kinematics::loop_closure;
 use crate::skeleton::{JOINT_MAP, Leg, leg_angles};
 use crate::system::System;
-use crate::transcription::{Dae, IntegrandRole, PointOutput};
+use crate::transcription::{Dae, DaeStructure, IntegrandRole, PointOutput};
 
 /// Bounds on the point variables that are not physical limits but keep Ipopt in a sane region.
 pub const VELOCITY_BOUND: f64 = 60.0;
@@ -71,18 +71,13 @@ pub struct PedalingDae {
     pub terms: Vec<WeightedTerm>,
     /// Mean power bounds [W].
     pub power_bounds: [f64; 2],
-    states: Vec<usize>,
-    controls: Vec<usize>,
-    derivative_pattern: Vec<(usize, usize)>,
-    path_pattern: Vec<(usize, usize)>,
-    roles: Vec<IntegrandRole>,
-    integrand_patterns: Vec<Vec<usize>>,
+    /// The fixed structure handed to the transcription (`Dae::structure`); its point Hessian
+    /// pattern is `None` if a criterion term has no second derivatives.
+    structure: DaeStructure,
     /// Per muscle (per-leg index): ψ indices its length depends on.
     muscle_psi: Vec<Vec<usize>>,
     /// Per joint: muscles (per-leg index) crossing it.
     joint_muscles: [Vec<usize>; 3],
-    /// Structural pattern of the point Hessian (`None` if a criterion term has none).
-    hessian_pattern: Option<Vec<(usize, usize)>>,
 }
 
 /// Emits local Jacobian entries either into a pattern or into a value buffer, in order.
@@ -162,17 +157,24 @@ impl PedalingDae {
             layout,
             terms,
             power_bounds: [tmin, tmax],
-            states,
-            controls: (0..nt).map(|i| l.excitation + i).collect(),
-            derivative_pattern: dp,
-            path_pattern: Vec::new(),
-            roles,
-            integrand_patterns: ipats,
+            structure: DaeStructure {
+                n_vars: layout.n_vars,
+                states,
+                controls: (0..nt).map(|i| l.excitation + i).collect(),
+                derivative_pattern: dp,
+                path_pattern: Vec::new(),
+                path_bounds: (Vec::new(), Vec::new()),
+                integrand_roles: roles,
+                integrand_patterns: ipats,
+                variable_bounds: (Vec::new(), Vec::new()),
+                hessian_pattern: None,
+            },
             muscle_psi,
             joint_muscles,
-            hessian_pattern: None,
         };
-        dae.hessian_pattern = dae.build_hessian_pattern();
+        dae.structure.path_bounds = dae.path_bounds();
+        dae.structure.variable_bounds = dae.variable_bounds();
+        dae.structure.hessian_pattern = dae.build_hessian_pattern();
         // Record the path pattern by one emission pass at a nominal point.
         let mut x = vec![0.0; layout.n_vars];
         let sk = &dae.system.skeleton;
@@ -201,8 +203,13 @@ impl PedalingDae {
                 cursor: 0,
             },
         );
-        dae.path_pattern = pattern;
+        dae.structure.path_pattern = pattern;
         dae
+    }
+
+    /// Number of path constraints (the row table in `rows`).
+    fn n_path(&self) -> usize {
+        rows::MUSCLE + 2 * self.system.n_muscles() + 4
     }
 
     pub fn n_muscles_total(&self) -> usize {
@@ -424,25 +431,8 @@ pub fn variable_names(sys: &System) -> Vec<String> {
         .collect()
 }
 
-impl Dae for PedalingDae {
-    fn n_vars(&self) -> usize {
-        self.layout.n_vars
-    }
-    fn states(&self) -> &[usize] {
-        &self.states
-    }
-    fn controls(&self) -> &[usize] {
-        &self.controls
-    }
-    fn derivative_pattern(&self) -> &[(usize, usize)] {
-        &self.derivative_pattern
-    }
-    fn n_path(&self) -> usize {
-        rows::MUSCLE + 2 * self.system.n_muscles() + 4
-    }
-    fn path_pattern(&self) -> &[(usize, usize)] {
-        &self.path_pattern
-    }
+impl PedalingDae {
+    /// Bounds of the path constraints: equalities, except the knee and ankle angles' ranges.
     fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let np = self.n_path();
         let mut lo = vec![0.0; np];
@@ -456,12 +446,8 @@ impl Dae for PedalingDae {
         }
         (lo, hi)
     }
-    fn integrand_roles(&self) -> &[IntegrandRole] {
-        &self.roles
-    }
-    fn integrand_patterns(&self) -> &[Vec<usize>] {
-        &self.integrand_patterns
-    }
+
+    /// Bounds on every point's variables.
     fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let l = &self.layout;
         let nv = l.n_vars;
@@ -507,6 +493,12 @@ impl Dae for PedalingDae {
             hi[l.excitation + id] = 1.0;
         }
         (lo, hi)
+    }
+}
+
+impl Dae for PedalingDae {
+    fn structure(&self) -> &DaeStructure {
+        &self.structure
     }
     fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool {
         if x.iter().any(|v| !v.is_finite()) {
@@ -559,9 +551,6 @@ impl Dae for PedalingDae {
         out.integrands[k] = p;
         out.integrand_gradients[k][0] = dp;
         out.path.iter().all(|v| v.is_finite()) && out.integrands.iter().all(|v| v.is_finite())
-    }
-    fn hessian_pattern(&self) -> Option<&[(usize, usize)]> {
-        self.hessian_pattern.as_deref()
     }
     fn hessian_values(
         &self,

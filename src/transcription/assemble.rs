@@ -53,7 +53,7 @@ impl<D: Dae> Transcription<D> {
         if !(duration.is_finite() && duration > 0.0) {
             return Err(format!("duration must be positive (got {duration})"));
         }
-        let n_states = dae.states().len();
+        let n_states = dae.structure().states.len();
         match &boundary {
             Boundary::Periodic { state_offsets, .. } if state_offsets.len() != n_states => {
                 return Err(format!(
@@ -68,11 +68,11 @@ impl<D: Dae> Transcription<D> {
                 final_upper,
             } if [initial_lower, initial_upper, final_lower, final_upper]
                 .iter()
-                .any(|v| v.len() != dae.n_vars()) =>
+                .any(|v| v.len() != dae.structure().n_vars) =>
             {
                 return Err(format!(
                     "open boundary bounds must have {} entries each",
-                    dae.n_vars()
+                    dae.structure().n_vars
                 ));
             }
             _ => {}
@@ -109,21 +109,21 @@ impl<D: Dae> Transcription<D> {
             }
         }
         let mut state_deps = vec![Vec::new(); n_states];
-        for (idx, &(i, j)) in dae.derivative_pattern().iter().enumerate() {
-            if i >= n_states || j >= dae.n_vars() {
+        for (idx, &(i, j)) in dae.structure().derivative_pattern.iter().enumerate() {
+            if i >= n_states || j >= dae.structure().n_vars {
                 return Err(format!("derivative pattern entry ({i}, {j}) out of range"));
             }
             state_deps[i].push((idx, j));
         }
-        for &(r, j) in dae.path_pattern() {
-            if r >= dae.n_path() || j >= dae.n_vars() {
+        for &(r, j) in &dae.structure().path_pattern {
+            if r >= dae.structure().n_path() || j >= dae.structure().n_vars {
                 return Err(format!("path pattern entry ({r}, {j}) out of range"));
             }
         }
         let outputs = (0..n_points).map(|_| point_output_for(&dae)).collect();
         let mut t = Transcription {
-            n_vars: dae.n_vars(),
-            n_path: dae.n_path(),
+            n_vars: dae.structure().n_vars,
+            n_path: dae.structure().n_path(),
             dae,
             scheme,
             boundary,
@@ -152,7 +152,13 @@ impl<D: Dae> Transcription<D> {
     }
 
     fn build_hessian_structure(&mut self) {
-        let Some(pattern) = self.dae.hessian_pattern().map(|p| p.to_vec()) else {
+        let Some(pattern) = self
+            .dae
+            .structure()
+            .hessian_pattern
+            .as_deref()
+            .map(|p| p.to_vec())
+        else {
             return;
         };
         let nv = self.n_vars;
@@ -207,7 +213,7 @@ impl<D: Dae> Transcription<D> {
         let nv = self.n_vars;
         let h = self.step();
         let nd = self.n_states;
-        let roles = self.dae.integrand_roles().to_vec();
+        let roles = self.dae.structure().integrand_roles.to_vec();
         // Multipliers of the mean constraints, by integrand.
         let mut mean_lambda = vec![0.0; roles.len()];
         let mut row =
@@ -341,7 +347,7 @@ impl<D: Dae> Transcription<D> {
     fn defect_rows_per_interval(&self) -> usize {
         match self.scheme {
             Scheme::Trapezoidal => self.n_states,
-            Scheme::HermiteSimpson => 2 * self.n_states + self.dae.controls().len(),
+            Scheme::HermiteSimpson => 2 * self.n_states + self.dae.structure().controls.len(),
         }
     }
 
@@ -352,7 +358,8 @@ impl<D: Dae> Transcription<D> {
 
     fn n_mean_constraints(&self) -> usize {
         self.dae
-            .integrand_roles()
+            .structure()
+            .integrand_roles
             .iter()
             .filter(|r| matches!(r, IntegrandRole::Mean { .. }))
             .count()
@@ -378,7 +385,7 @@ impl<D: Dae> Transcription<D> {
 
     /// Variable and constraint bounds.
     pub fn bounds(&self, xl: &mut [f64], xu: &mut [f64], gl: &mut [f64], gu: &mut [f64]) {
-        let (vl, vu) = self.dae.variable_bounds();
+        let (vl, vu) = self.dae.structure().variable_bounds.clone();
         for p in 0..self.n_points {
             xl[p * self.n_vars..(p + 1) * self.n_vars].copy_from_slice(&vl);
             xu[p * self.n_vars..(p + 1) * self.n_vars].copy_from_slice(&vu);
@@ -405,7 +412,7 @@ impl<D: Dae> Transcription<D> {
                 xu[self.var(last, j)] = final_upper[j].min(vu[j]);
             }
         }
-        let (pl, pu) = self.dae.path_bounds();
+        let (pl, pu) = self.dae.structure().path_bounds.clone();
         for p in 0..self.n_points {
             gl[p * self.n_path..(p + 1) * self.n_path].copy_from_slice(&pl);
             gu[p * self.n_path..(p + 1) * self.n_path].copy_from_slice(&pu);
@@ -415,7 +422,7 @@ impl<D: Dae> Transcription<D> {
         gl[d0..d0 + nd].fill(0.0);
         gu[d0..d0 + nd].fill(0.0);
         let mut row = d0 + nd;
-        for role in self.dae.integrand_roles() {
+        for role in &self.dae.structure().integrand_roles {
             if let IntegrandRole::Mean { lower, upper } = role {
                 gl[row] = *lower;
                 gu[row] = *upper;
@@ -454,7 +461,7 @@ impl<D: Dae> Transcription<D> {
             return None;
         }
         let mut f = 0.0;
-        for (r, role) in self.dae.integrand_roles().iter().enumerate() {
+        for (r, role) in self.dae.structure().integrand_roles.iter().enumerate() {
             if let IntegrandRole::Objective { weight } = role {
                 for p in 0..self.n_points {
                     f += weight * self.weights[p] * self.outputs[p].integrands[r];
@@ -470,7 +477,7 @@ impl<D: Dae> Transcription<D> {
             return None;
         }
         Some(
-            (0..self.dae.integrand_roles().len())
+            (0..self.dae.structure().integrand_roles.len())
                 .map(|r| {
                     (0..self.n_points)
                         .map(|p| self.weights[p] * self.outputs[p].integrands[r])
@@ -485,8 +492,8 @@ impl<D: Dae> Transcription<D> {
             return false;
         }
         grad.fill(0.0);
-        let patterns = self.dae.integrand_patterns();
-        for (r, role) in self.dae.integrand_roles().iter().enumerate() {
+        let patterns = &self.dae.structure().integrand_patterns;
+        for (r, role) in self.dae.structure().integrand_roles.iter().enumerate() {
             if let IntegrandRole::Objective { weight } = role {
                 for p in 0..self.n_points {
                     let w = weight * self.weights[p];
@@ -509,7 +516,7 @@ impl<D: Dae> Transcription<D> {
             g[p * nc..(p + 1) * nc].copy_from_slice(&self.outputs[p].path);
         }
         let h = self.step();
-        let states = self.dae.states();
+        let states = &self.dae.structure().states;
         let offsets: Vec<f64> = match &self.boundary {
             Boundary::Periodic { state_offsets, .. } => state_offsets.clone(),
             Boundary::Open { .. } => vec![0.0; self.n_states],
@@ -533,14 +540,14 @@ impl<D: Dae> Transcription<D> {
                 }
             }
             if let Some(m) = m {
-                for (c, &uc) in self.dae.controls().iter().enumerate() {
+                for (c, &uc) in self.dae.structure().controls.iter().enumerate() {
                     g[self.control_row(k, c)] =
                         x[self.var(m, uc)] - 0.5 * (x[self.var(a, uc)] + x[self.var(b, uc)]);
                 }
             }
         }
         let mut row = self.n_points * nc + self.n_intervals * self.defect_rows_per_interval();
-        for (r, role) in self.dae.integrand_roles().iter().enumerate() {
+        for (r, role) in self.dae.structure().integrand_roles.iter().enumerate() {
             if matches!(role, IntegrandRole::Mean { .. }) {
                 g[row] = (0..self.n_points)
                     .map(|p| self.weights[p] * self.outputs[p].integrands[r])
@@ -556,7 +563,7 @@ impl<D: Dae> Transcription<D> {
     fn emit_jacobian(&self, emit: &mut dyn FnMut(usize, usize, f64)) {
         let nc = self.n_path;
         let nv = self.n_vars;
-        let pattern = self.dae.path_pattern();
+        let pattern = &self.dae.structure().path_pattern;
         for p in 0..self.n_points {
             let vals = &self.outputs[p].path_jacobian;
             for (idx, &(r, j)) in pattern.iter().enumerate() {
@@ -564,7 +571,7 @@ impl<D: Dae> Transcription<D> {
             }
         }
         let h = self.step();
-        let states = self.dae.states();
+        let states = &self.dae.structure().states;
         for k in 0..self.n_intervals {
             let (a, m, b) = self.interval_points(k);
             for (i, &si) in states.iter().enumerate() {
@@ -614,7 +621,7 @@ impl<D: Dae> Transcription<D> {
                 }
             }
             if let Some(m) = m {
-                for (c, &uc) in self.dae.controls().iter().enumerate() {
+                for (c, &uc) in self.dae.structure().controls.iter().enumerate() {
                     let row = self.control_row(k, c);
                     emit(row, m * nv + uc, 1.0);
                     emit(row, a * nv + uc, -0.5);
@@ -623,8 +630,8 @@ impl<D: Dae> Transcription<D> {
             }
         }
         let mut row = self.n_points * nc + self.n_intervals * self.defect_rows_per_interval();
-        let patterns = self.dae.integrand_patterns();
-        for (r, role) in self.dae.integrand_roles().iter().enumerate() {
+        let patterns = &self.dae.structure().integrand_patterns;
+        for (r, role) in self.dae.structure().integrand_roles.iter().enumerate() {
             if matches!(role, IntegrandRole::Mean { .. }) {
                 for p in 0..self.n_points {
                     let w = self.weights[p] / self.duration;
@@ -708,7 +715,7 @@ impl<D: Dae> Transcription<D> {
                 let c = r - 2 * self.n_states;
                 return format!(
                     "midpoint control interpolation of {} in interval {k}",
-                    self.dae.variable_name(self.dae.controls()[c])
+                    self.dae.variable_name(self.dae.structure().controls[c])
                 );
             }
             let (i, kind) = if r < self.n_states {
@@ -725,12 +732,12 @@ impl<D: Dae> Transcription<D> {
             };
             return format!(
                 "{kind} defect of {} in interval {k}",
-                self.dae.variable_name(self.dae.states()[i])
+                self.dae.variable_name(self.dae.structure().states[i])
             );
         }
         let which = row - np - nd;
         let mut count = 0;
-        for (r, role) in self.dae.integrand_roles().iter().enumerate() {
+        for (r, role) in self.dae.structure().integrand_roles.iter().enumerate() {
             if matches!(role, IntegrandRole::Mean { .. }) {
                 if count == which {
                     return format!("mean of {}", self.dae.integrand_name(r));
@@ -761,12 +768,12 @@ impl<D: Dae> Transcription<D> {
                 return 1.0
                     / self
                         .dae
-                        .variable_scale(self.dae.controls()[r - 2 * self.n_states]);
+                        .variable_scale(self.dae.structure().controls[r - 2 * self.n_states]);
             }
             return 1.0
                 / self
                     .dae
-                    .variable_scale(self.dae.states()[r % self.n_states]);
+                    .variable_scale(self.dae.structure().states[r % self.n_states]);
         }
         1.0
     }

@@ -30,7 +30,7 @@
 //!      for all i,
 //!
 //!    then (Hermite–Simpson only) one row per control `c` the DAE declares
-//!    ([`Dae::controls`]): `u_c(m) − (u_c(k) + u_c(k+1))/2` (piecewise-linear controls),
+//!    ([`DaeStructure::controls`]): `u_c(m) − (u_c(k) + u_c(k+1))/2` (piecewise-linear controls),
 //!
 //!    where `x_i(N) = x_i(0) + offset_i` when periodic;
 //! 3. integral constraints: `(1/T) ∫ g_r dt` within bounds, one row each.
@@ -126,40 +126,52 @@ pub struct PointOutput {
     pub integrand_gradients: Vec<Vec<f64>>,
 }
 
+/// The fixed structure of a [`Dae`]: its sizes, sparsity patterns, bounds and integrand roles —
+/// everything that does not depend on a point's values, built once by the DAE and returned by
+/// [`Dae::structure`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DaeStructure {
+    /// Variables per collocation point.
+    pub n_vars: usize,
+    /// Local indices of the differential states (their defects follow this order).
+    pub states: Vec<usize>,
+    /// Local indices of the controls, whose Hermite–Simpson midpoint values are constrained to
+    /// the mean of the neighbouring nodes' values (may be empty).
+    pub controls: Vec<usize>,
+    /// Sparsity of `∂f_i/∂x_j` as (state i, local variable j).
+    pub derivative_pattern: Vec<(usize, usize)>,
+    /// Sparsity of the path constraints' Jacobian (row r, local variable j).
+    pub path_pattern: Vec<(usize, usize)>,
+    /// Bounds (lower, upper) of the path constraints (equal for equalities); their length is
+    /// the number of path constraints.
+    pub path_bounds: (Vec<f64>, Vec<f64>),
+    /// The integrands' roles and their gradient sparsity (local variables).
+    pub integrand_roles: Vec<IntegrandRole>,
+    pub integrand_patterns: Vec<Vec<usize>>,
+    /// Bounds (lower, upper) on every point's variables.
+    pub variable_bounds: (Vec<f64>, Vec<f64>),
+    /// Sparsity of the Hessian of a weighted sum of the point's path constraints, state
+    /// derivatives and integrands: (j, k) pairs of local variables with j ≥ k (duplicates
+    /// allowed). `None`: no exact Hessian (the solver falls back to L-BFGS).
+    pub hessian_pattern: Option<Vec<(usize, usize)>>,
+}
+
+impl DaeStructure {
+    /// Number of path constraints.
+    pub fn n_path(&self) -> usize {
+        self.path_bounds.0.len()
+    }
+}
+
 /// A DAE with path constraints and integrands, described point by point.
 pub trait Dae: Sync {
-    /// Variables per collocation point.
-    fn n_vars(&self) -> usize;
-    /// Local indices of the differential states (their defects follow this order).
-    fn states(&self) -> &[usize];
-    /// Local indices of the controls, whose Hermite–Simpson midpoint values are constrained to
-    /// the mean of the neighbouring nodes' values (default: none).
-    fn controls(&self) -> &[usize] {
-        &[]
-    }
-    /// Sparsity of `∂f_i/∂x_j` as (state i, local variable j).
-    fn derivative_pattern(&self) -> &[(usize, usize)];
-    /// Number of path constraints and the sparsity of their Jacobian (row r, local var j).
-    fn n_path(&self) -> usize;
-    fn path_pattern(&self) -> &[(usize, usize)];
-    /// Bounds of the path constraints (equal for equalities).
-    fn path_bounds(&self) -> (Vec<f64>, Vec<f64>);
-    /// Integrands, their roles and gradient sparsity (local variables).
-    fn integrand_roles(&self) -> &[IntegrandRole];
-    fn integrand_patterns(&self) -> &[Vec<usize>];
-    /// Bounds on every point's variables.
-    fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>);
+    /// The fixed structure: sizes, patterns, bounds, integrand roles.
+    fn structure(&self) -> &DaeStructure;
     /// Evaluate values and derivatives at one point. `false` = cannot evaluate (NaN etc.).
     fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool;
 
-    /// Sparsity of the Hessian of a weighted sum of the point's path constraints, state
-    /// derivatives and integrands: (j, k) pairs of local variables with j ≥ k (duplicates
-    /// allowed). `None` (default): no exact Hessian (the solver falls back to L-BFGS).
-    fn hessian_pattern(&self) -> Option<&[(usize, usize)]> {
-        None
-    }
     /// `Σ_r w_path[r] ∇²c_r + Σ_i w_der[i] ∇²f_i + Σ_q w_int[q] ∇²g_q` at one point, in the
-    /// order of `hessian_pattern` (overwrite `out`).
+    /// order of [`DaeStructure::hessian_pattern`] (overwrite `out`).
     fn hessian_values(
         &self,
         _x: &[f64],
@@ -193,13 +205,14 @@ pub trait Dae: Sync {
 /// Allocate a [`PointOutput`] sized for a DAE.
 pub fn point_output_for(dae: &dyn Dae) -> PointOutput {
     PointOutput {
-        derivatives: vec![0.0; dae.states().len()],
-        derivative_jacobian: vec![0.0; dae.derivative_pattern().len()],
-        path: vec![0.0; dae.n_path()],
-        path_jacobian: vec![0.0; dae.path_pattern().len()],
-        integrands: vec![0.0; dae.integrand_roles().len()],
+        derivatives: vec![0.0; dae.structure().states.len()],
+        derivative_jacobian: vec![0.0; dae.structure().derivative_pattern.len()],
+        path: vec![0.0; dae.structure().n_path()],
+        path_jacobian: vec![0.0; dae.structure().path_pattern.len()],
+        integrands: vec![0.0; dae.structure().integrand_roles.len()],
         integrand_gradients: dae
-            .integrand_patterns()
+            .structure()
+            .integrand_patterns
             .iter()
             .map(|p| vec![0.0; p.len()])
             .collect(),

@@ -10,7 +10,7 @@
 //!   interpolant both schemes imply: Hermite–Simpson's interpolation defect is exactly this
 //!   cubic at s = 1/2, so a Hermite–Simpson solution resampled at its own midpoints returns
 //!   its midpoint states (to the defects' tolerance);
-//! - **controls** the DAE declares ([`Dae::controls`]): linear between the nodes (the
+//! - **controls** the DAE declares ([`super::DaeStructure::controls`]): linear between the nodes (the
 //!   Hermite–Simpson midpoint-control constraint makes them piecewise linear);
 //! - **other (algebraic) variables**: Hermite–Simpson — the quadratic through node, midpoint
 //!   and node (the values the scheme collocates); trapezoidal — linear between the nodes.
@@ -66,7 +66,7 @@ pub fn resample<D: Dae>(
     from: &MeshSolution<'_>,
     times: &[f64],
 ) -> Result<Vec<Vec<f64>>, String> {
-    let nv = dae.n_vars();
+    let nv = dae.structure().n_vars;
     if from.n_intervals < 1 || !(from.duration.is_finite() && from.duration > 0.0) {
         return Err(
             "resample: the source mesh needs at least one interval and a positive duration".into(),
@@ -87,7 +87,7 @@ pub fn resample<D: Dae>(
             from.points[p].len()
         ));
     }
-    let states = dae.states();
+    let states = &dae.structure().states;
     if let Some(o) = from.state_offsets
         && o.len() != states.len()
     {
@@ -118,7 +118,7 @@ pub fn resample<D: Dae>(
         v
     };
     let mut is_control = vec![false; nv];
-    for &c in dae.controls() {
+    for &c in &dae.structure().controls {
         is_control[c] = true;
     }
     let h = from.duration / from.n_intervals as f64;
@@ -176,44 +176,34 @@ pub fn resample<D: Dae>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::transcription::{IntegrandRole, PointOutput};
+    use crate::transcription::{DaeStructure, PointOutput};
 
     /// x' = v, v' = −ω² x, with an algebraic variable z = x² (a path constraint would tie it)
     /// and a control u; 4 variables: x, v, z, u.
     struct Oscillator {
         omega: f64,
+        structure: DaeStructure,
+    }
+
+    impl Oscillator {
+        fn new(omega: f64) -> Self {
+            Oscillator {
+                omega,
+                structure: DaeStructure {
+                    n_vars: 4,
+                    states: vec![0, 1],
+                    controls: vec![3],
+                    derivative_pattern: vec![(0, 1), (1, 0)],
+                    variable_bounds: (vec![f64::NEG_INFINITY; 4], vec![f64::INFINITY; 4]),
+                    ..DaeStructure::default()
+                },
+            }
+        }
     }
 
     impl Dae for Oscillator {
-        fn n_vars(&self) -> usize {
-            4
-        }
-        fn states(&self) -> &[usize] {
-            &[0, 1]
-        }
-        fn controls(&self) -> &[usize] {
-            &[3]
-        }
-        fn derivative_pattern(&self) -> &[(usize, usize)] {
-            &[(0, 1), (1, 0)]
-        }
-        fn n_path(&self) -> usize {
-            0
-        }
-        fn path_pattern(&self) -> &[(usize, usize)] {
-            &[]
-        }
-        fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-            (vec![], vec![])
-        }
-        fn integrand_roles(&self) -> &[IntegrandRole] {
-            &[]
-        }
-        fn integrand_patterns(&self) -> &[Vec<usize>] {
-            &[]
-        }
-        fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-            (vec![f64::NEG_INFINITY; 4], vec![f64::INFINITY; 4])
+        fn structure(&self) -> &DaeStructure {
+            &self.structure
         }
         fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool {
             out.derivatives[0] = x[1];
@@ -238,7 +228,7 @@ mod tests {
 
     fn max_error(scheme: Scheme, n: usize, var: usize) -> f64 {
         let (omega, duration) = (1.3, 2.0);
-        let dae = Oscillator { omega };
+        let dae = Oscillator::new(omega);
         let points = sampled(scheme, n, duration, omega);
         let from = MeshSolution {
             scheme,
@@ -290,40 +280,22 @@ mod tests {
     #[test]
     fn own_points_are_reproduced_and_periodic_offsets_apply() {
         // A periodic "rotor": θ' = 1 over one period with θ(T) = θ(0) + 2π.
-        struct Rotor;
+        struct Rotor(DaeStructure);
         impl Dae for Rotor {
-            fn n_vars(&self) -> usize {
-                1
-            }
-            fn states(&self) -> &[usize] {
-                &[0]
-            }
-            fn derivative_pattern(&self) -> &[(usize, usize)] {
-                &[]
-            }
-            fn n_path(&self) -> usize {
-                0
-            }
-            fn path_pattern(&self) -> &[(usize, usize)] {
-                &[]
-            }
-            fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-                (vec![], vec![])
-            }
-            fn integrand_roles(&self) -> &[IntegrandRole] {
-                &[]
-            }
-            fn integrand_patterns(&self) -> &[Vec<usize>] {
-                &[]
-            }
-            fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-                (vec![f64::NEG_INFINITY], vec![f64::INFINITY])
+            fn structure(&self) -> &DaeStructure {
+                &self.0
             }
             fn evaluate(&self, _x: &[f64], out: &mut PointOutput) -> bool {
                 out.derivatives[0] = 2.0 * std::f64::consts::PI;
                 true
             }
         }
+        let rotor = Rotor(DaeStructure {
+            n_vars: 1,
+            states: vec![0],
+            variable_bounds: (vec![f64::NEG_INFINITY], vec![f64::INFINITY]),
+            ..DaeStructure::default()
+        });
         let n = 5;
         let tau = std::f64::consts::TAU;
         let points: Vec<Vec<f64>> = (0..2 * n)
@@ -337,12 +309,12 @@ mod tests {
             points: &points,
         };
         let own: Vec<f64> = (0..2 * n).map(|p| p as f64 * 0.5 / n as f64).collect();
-        let r = resample(&Rotor, &from, &own).unwrap();
+        let r = resample(&rotor, &from, &own).unwrap();
         for (a, b) in r.iter().zip(&points) {
             assert!((a[0] - b[0]).abs() < 1e-12, "{a:?} vs {b:?}");
         }
         // Inside the last interval the angle keeps rising towards 2π (the offset applies).
-        let last = resample(&Rotor, &from, &[0.95]).unwrap();
+        let last = resample(&rotor, &from, &[0.95]).unwrap();
         assert!((last[0][0] - 0.95 * tau).abs() < 1e-12, "{last:?}");
         // A point count that does not fit the layout is refused.
         let short = &points[..3];
@@ -351,7 +323,7 @@ mod tests {
             ..from
         };
         assert!(
-            resample(&Rotor, &bad, &[0.1])
+            resample(&rotor, &bad, &[0.1])
                 .unwrap_err()
                 .contains("points")
         );

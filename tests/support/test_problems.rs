@@ -11,14 +11,16 @@
 //!
 //! The derivations are in each type's documentation.
 //!
-//! Every problem provides its exact point Hessians ([`Dae::hessian_pattern`]), so the solver
+//! Every problem provides its exact point Hessians ([`DaeStructure::hessian_pattern`]), so the solver
 //! uses an exact Hessian of the Lagrangian unless told to use L-BFGS
 //! (`IpoptSettings::limited_memory`). [`DoubleIntegrator`] and [`PeriodicOscillator`] can
-//! declare their controls ([`Dae::controls`]: Hermite–Simpson midpoint controls interpolated
+//! declare their controls ([`DaeStructure::controls`]: Hermite–Simpson midpoint controls interpolated
 //! linearly, as the pedaling problem does) or leave the midpoint controls free (separated
 //! Hermite–Simpson, the default here).
 
-use pedalopt::transcription::{Boundary, Dae, IntegrandRole, PointOutput, Scheme, Transcription};
+use pedalopt::transcription::{
+    Boundary, Dae, DaeStructure, IntegrandRole, PointOutput, Scheme, Transcription,
+};
 use std::f64::consts::PI;
 
 const INF: f64 = f64::INFINITY;
@@ -36,21 +38,24 @@ const INF: f64 = f64::INFINITY;
 ///
 /// Point variables: `[x, v, u]`; states `x, v`; one objective integrand `u²`.
 pub struct DoubleIntegrator {
-    states: Vec<usize>,
-    controls: Vec<usize>,
-    derivative_pattern: Vec<(usize, usize)>,
-    roles: Vec<IntegrandRole>,
-    integrand_patterns: Vec<Vec<usize>>,
+    structure: DaeStructure,
 }
 
 impl Default for DoubleIntegrator {
     fn default() -> Self {
         DoubleIntegrator {
-            states: vec![0, 1],
-            controls: Vec::new(),
-            derivative_pattern: vec![(0, 1), (1, 2)],
-            roles: vec![IntegrandRole::Objective { weight: 1.0 }],
-            integrand_patterns: vec![vec![2]],
+            structure: DaeStructure {
+                n_vars: 3,
+                states: vec![0, 1],
+                controls: Vec::new(),
+                derivative_pattern: vec![(0, 1), (1, 2)],
+                integrand_roles: vec![IntegrandRole::Objective { weight: 1.0 }],
+                integrand_patterns: vec![vec![2]],
+                variable_bounds: (vec![-INF; 3], vec![INF; 3]),
+                // Only the integrand u² is nonlinear.
+                hessian_pattern: Some(vec![(2, 2)]),
+                ..DaeStructure::default()
+            },
         }
     }
 }
@@ -58,7 +63,7 @@ impl Default for DoubleIntegrator {
 impl DoubleIntegrator {
     /// Declare `u` a control (Hermite–Simpson midpoint value = mean of the nodes').
     pub fn with_interpolated_controls(mut self) -> Self {
-        self.controls = vec![2];
+        self.structure.controls = vec![2];
         self
     }
 
@@ -108,35 +113,8 @@ impl DoubleIntegrator {
 }
 
 impl Dae for DoubleIntegrator {
-    fn n_vars(&self) -> usize {
-        3
-    }
-    fn states(&self) -> &[usize] {
-        &self.states
-    }
-    fn controls(&self) -> &[usize] {
-        &self.controls
-    }
-    fn derivative_pattern(&self) -> &[(usize, usize)] {
-        &self.derivative_pattern
-    }
-    fn n_path(&self) -> usize {
-        0
-    }
-    fn path_pattern(&self) -> &[(usize, usize)] {
-        &[]
-    }
-    fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (Vec::new(), Vec::new())
-    }
-    fn integrand_roles(&self) -> &[IntegrandRole] {
-        &self.roles
-    }
-    fn integrand_patterns(&self) -> &[Vec<usize>] {
-        &self.integrand_patterns
-    }
-    fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (vec![-INF; 3], vec![INF; 3])
+    fn structure(&self) -> &DaeStructure {
+        &self.structure
     }
     fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool {
         out.derivatives[0] = x[1];
@@ -146,10 +124,6 @@ impl Dae for DoubleIntegrator {
         out.integrands[0] = x[2] * x[2];
         out.integrand_gradients[0][0] = 2.0 * x[2];
         x.iter().all(|v| v.is_finite())
-    }
-    fn hessian_pattern(&self) -> Option<&[(usize, usize)]> {
-        // Only the integrand u² is nonlinear.
-        Some(&[(2, 2)])
     }
     fn hessian_values(
         &self,
@@ -197,22 +171,26 @@ impl Dae for DoubleIntegrator {
 /// Point variables: `[x, y, v, s, c]`; states `x, y, v`.
 pub struct MaxRangeBrachistochrone {
     pub gravity: f64,
-    states: Vec<usize>,
-    derivative_pattern: Vec<(usize, usize)>,
-    path_pattern: Vec<(usize, usize)>,
-    roles: Vec<IntegrandRole>,
-    integrand_patterns: Vec<Vec<usize>>,
+    structure: DaeStructure,
 }
 
 impl MaxRangeBrachistochrone {
     pub fn new(gravity: f64) -> Self {
         MaxRangeBrachistochrone {
             gravity,
-            states: vec![0, 1, 2],
-            derivative_pattern: vec![(0, 2), (0, 3), (1, 2), (1, 4), (2, 4)],
-            path_pattern: vec![(0, 3), (0, 4)],
-            roles: vec![IntegrandRole::Objective { weight: 1.0 }],
-            integrand_patterns: vec![vec![2, 3]],
+            structure: DaeStructure {
+                n_vars: 5,
+                states: vec![0, 1, 2],
+                derivative_pattern: vec![(0, 2), (0, 3), (1, 2), (1, 4), (2, 4)],
+                path_pattern: vec![(0, 3), (0, 4)],
+                path_bounds: (vec![1.0], vec![1.0]),
+                integrand_roles: vec![IntegrandRole::Objective { weight: 1.0 }],
+                integrand_patterns: vec![vec![2, 3]],
+                variable_bounds: (vec![-INF; 5], vec![INF; 5]),
+                // ∂²(v s)/∂s∂v, ∂²(v c)/∂c∂v (and −v s in the integrand), ∂²(s² + c²)/∂s², ∂c².
+                hessian_pattern: Some(vec![(3, 2), (4, 2), (3, 3), (4, 4)]),
+                ..DaeStructure::default()
+            },
         }
     }
 
@@ -277,32 +255,8 @@ impl MaxRangeBrachistochrone {
 }
 
 impl Dae for MaxRangeBrachistochrone {
-    fn n_vars(&self) -> usize {
-        5
-    }
-    fn states(&self) -> &[usize] {
-        &self.states
-    }
-    fn derivative_pattern(&self) -> &[(usize, usize)] {
-        &self.derivative_pattern
-    }
-    fn n_path(&self) -> usize {
-        1
-    }
-    fn path_pattern(&self) -> &[(usize, usize)] {
-        &self.path_pattern
-    }
-    fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (vec![1.0], vec![1.0])
-    }
-    fn integrand_roles(&self) -> &[IntegrandRole] {
-        &self.roles
-    }
-    fn integrand_patterns(&self) -> &[Vec<usize>] {
-        &self.integrand_patterns
-    }
-    fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (vec![-INF; 5], vec![INF; 5])
+    fn structure(&self) -> &DaeStructure {
+        &self.structure
     }
     fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool {
         let (v, s, c) = (x[2], x[3], x[4]);
@@ -317,10 +271,6 @@ impl Dae for MaxRangeBrachistochrone {
         out.integrands[0] = -v * s;
         out.integrand_gradients[0].copy_from_slice(&[-s, -v]);
         x.iter().all(|v| v.is_finite())
-    }
-    fn hessian_pattern(&self) -> Option<&[(usize, usize)]> {
-        // ∂²(v s)/∂s∂v, ∂²(v c)/∂c∂v (and −v s in the integrand), ∂²(s² + c²)/∂s², ∂c².
-        Some(&[(3, 2), (4, 2), (3, 3), (4, 4)])
     }
     fn hessian_values(
         &self,
@@ -377,11 +327,7 @@ pub struct PeriodicOscillator {
     pub omega0: f64,
     pub mean_square: f64,
     pub alpha: f64,
-    states: Vec<usize>,
-    controls: Vec<usize>,
-    derivative_pattern: Vec<(usize, usize)>,
-    roles: Vec<IntegrandRole>,
-    integrand_patterns: Vec<Vec<usize>>,
+    structure: DaeStructure,
 }
 
 impl PeriodicOscillator {
@@ -392,23 +338,30 @@ impl PeriodicOscillator {
             omega0,
             mean_square,
             alpha,
-            states: vec![0, 1, 3, 4],
-            controls: Vec::new(),
-            derivative_pattern: vec![(0, 1), (1, 0), (1, 2), (2, 4), (3, 5)],
-            roles: vec![
-                IntegrandRole::Objective { weight: 1.0 },
-                IntegrandRole::Mean {
-                    lower: mean_square,
-                    upper: mean_square,
-                },
-            ],
-            integrand_patterns: vec![vec![2, 4, 5], vec![0]],
+            structure: DaeStructure {
+                n_vars: 6,
+                states: vec![0, 1, 3, 4],
+                controls: Vec::new(),
+                derivative_pattern: vec![(0, 1), (1, 0), (1, 2), (2, 4), (3, 5)],
+                integrand_roles: vec![
+                    IntegrandRole::Objective { weight: 1.0 },
+                    IntegrandRole::Mean {
+                        lower: mean_square,
+                        upper: mean_square,
+                    },
+                ],
+                integrand_patterns: vec![vec![2, 4, 5], vec![0]],
+                variable_bounds: (vec![-INF; 6], vec![INF; 6]),
+                // Dynamics are linear; effort u² + w² + α ω² and the mean square x².
+                hessian_pattern: Some(vec![(2, 2), (4, 4), (5, 5), (0, 0)]),
+                ..DaeStructure::default()
+            },
         }
     }
 
     /// Declare `u` and `w` controls (Hermite–Simpson midpoint values = mean of the nodes').
     pub fn with_interpolated_controls(mut self) -> Self {
-        self.controls = vec![2, 5];
+        self.structure.controls = vec![2, 5];
         self
     }
 
@@ -482,35 +435,8 @@ impl PeriodicOscillator {
 }
 
 impl Dae for PeriodicOscillator {
-    fn n_vars(&self) -> usize {
-        6
-    }
-    fn states(&self) -> &[usize] {
-        &self.states
-    }
-    fn controls(&self) -> &[usize] {
-        &self.controls
-    }
-    fn derivative_pattern(&self) -> &[(usize, usize)] {
-        &self.derivative_pattern
-    }
-    fn n_path(&self) -> usize {
-        0
-    }
-    fn path_pattern(&self) -> &[(usize, usize)] {
-        &[]
-    }
-    fn path_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (Vec::new(), Vec::new())
-    }
-    fn integrand_roles(&self) -> &[IntegrandRole] {
-        &self.roles
-    }
-    fn integrand_patterns(&self) -> &[Vec<usize>] {
-        &self.integrand_patterns
-    }
-    fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (vec![-INF; 6], vec![INF; 6])
+    fn structure(&self) -> &DaeStructure {
+        &self.structure
     }
     fn evaluate(&self, x: &[f64], out: &mut PointOutput) -> bool {
         let (p, v, u, omega, w) = (x[0], x[1], x[2], x[4], x[5]);
@@ -524,10 +450,6 @@ impl Dae for PeriodicOscillator {
         out.integrands[1] = p * p;
         out.integrand_gradients[1][0] = 2.0 * p;
         x.iter().all(|v| v.is_finite())
-    }
-    fn hessian_pattern(&self) -> Option<&[(usize, usize)]> {
-        // Dynamics are linear; effort u² + w² + α ω² and the mean square x².
-        Some(&[(2, 2), (4, 4), (5, 5), (0, 0)])
     }
     fn hessian_values(
         &self,
