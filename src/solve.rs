@@ -240,7 +240,8 @@ pub fn build_nlp_with_terms(
         state_offsets: offsets,
         anchors: vec![(layout.q, 0.0)],
     };
-    let t = Transcription::new(dae, settings.scheme, boundary, settings.intervals, period)?;
+    let t = Transcription::new(dae, settings.scheme, boundary, settings.intervals, period)
+        .map_err(|e| e.to_string())?;
     let times = t.point_times();
     let (points, greport) = match &settings.guess {
         GuessSource::Default => {
@@ -306,7 +307,7 @@ pub fn build_nlp_with_terms(
     }
     // No objective scaling: the presets' weights already make the criterion O(0.01–1) at a
     // solution (`CollocationNlp::objective_scale` stays 1).
-    let nlp = CollocationNlp::new(t, x0)?;
+    let nlp = CollocationNlp::new(t, x0).map_err(|e| e.to_string())?;
     Ok((nlp, greport))
 }
 

@@ -334,6 +334,7 @@ fn mutated_inputs_never_panic() {
                     toml::from_str(t).map_err(|x| e(&x))?;
                 pedalopt::simulate::excitation::blocks_from_file(&f, &names, period, 0.01)
                     .map(|_| ())
+                    .map_err(|x| e(&x))
             }),
         });
     }

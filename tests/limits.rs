@@ -102,7 +102,7 @@ fn excitation_period_far_from_the_revolution_is_refused() {
         let f: BlockFile = toml::from_str(&t).unwrap();
         blocks_from_file(&f, &names, 0.75, 0.01)
     };
-    let e = with_period("1e-9").unwrap_err();
+    let e = with_period("1e-9").unwrap_err().to_string();
     assert!(e.contains("period_s") && e.contains("0.75"), "{e}");
     assert!(with_period("1e9").is_err());
     assert!(with_period("0.75").is_ok() && with_period("0.8").is_ok());

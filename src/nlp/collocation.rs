@@ -1,6 +1,6 @@
 //! A transcribed DAE as an [`NlpProblem`], with an initial point and Ipopt user scaling.
 
-use super::{NlpProblem, NlpScaling};
+use super::{NlpError, NlpProblem, NlpScaling};
 use crate::transcription::{Dae, Transcription};
 
 /// The collocation NLP handed to the solver.
@@ -14,13 +14,12 @@ pub struct CollocationNlp<D: Dae> {
 }
 
 impl<D: Dae> CollocationNlp<D> {
-    pub fn new(transcription: Transcription<D>, initial: Vec<f64>) -> Result<Self, String> {
+    pub fn new(transcription: Transcription<D>, initial: Vec<f64>) -> Result<Self, NlpError> {
         if initial.len() != transcription.n_x() {
-            return Err(format!(
-                "initial guess has {} values; the NLP has {} variables",
-                initial.len(),
-                transcription.n_x()
-            ));
+            return Err(NlpError::InitialGuessLength {
+                got: initial.len(),
+                expected: transcription.n_x(),
+            });
         }
         Ok(CollocationNlp {
             transcription,

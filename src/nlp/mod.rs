@@ -9,6 +9,14 @@ pub mod check;
 mod collocation;
 pub use collocation::CollocationNlp;
 
+/// A [`CollocationNlp`] that cannot be built from its parts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NlpError {
+    /// The initial guess does not have one value per NLP variable.
+    #[error("initial guess has {got} values; the NLP has {expected} variables")]
+    InitialGuessLength { got: usize, expected: usize },
+}
+
 /// A smooth NLP  min f(x)  s.t.  g_l <= g(x) <= g_u,  x_l <= x <= x_u.
 ///
 /// Dimensions: `n = num_variables()`, `m = num_constraints()`. Every slice passed to a method

@@ -175,7 +175,8 @@ impl BlockParameters {
     /// independent legs a half-cycle-shift file gives the left leg the shifted blocks).
     pub fn from_block_file(&self, file: &BlockFile) -> Result<Vec<f64>, String> {
         let exc =
-            crate::simulate::excitation::blocks_from_file(file, &self.names, self.period, 0.0)?;
+            crate::simulate::excitation::blocks_from_file(file, &self.names, self.period, 0.0)
+                .map_err(|e| e.to_string())?;
         let Excitation::Blocks { blocks, .. } = exc else {
             unreachable!("blocks_from_file returns blocks")
         };

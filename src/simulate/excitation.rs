@@ -165,21 +165,62 @@ pub struct NamedBlock {
     pub magnitude: f64,
 }
 
+/// A block excitation file (or an excitation period) the simulator cannot use; each message
+/// names the field or muscle at fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExcitationError {
+    #[error(
+        "`period_s` = {period} s is not a pedaling period: it must lie within a factor {limit} of the task's revolution time {revolution} s, in [{lo}, {hi}] s",
+        limit = PERIOD_RATIO_LIMIT
+    )]
+    PeriodOutOfRange {
+        period: f64,
+        revolution: f64,
+        lo: f64,
+        hi: f64,
+    },
+    #[error("excitation file format_version {0} is not supported (expected 1)")]
+    FormatVersion(u32),
+    #[error(
+        "excitation file kind {0:?}: only \"blocks\" files are TOML (sampled excitations are CSV)"
+    )]
+    Kind(String),
+    #[error("`period_s` must be a positive number (got {0})")]
+    Period(f64),
+    #[error("muscle {muscle:?}: `{field}` must lie in [{lo}, {hi}] (got {value})")]
+    BlockField {
+        muscle: String,
+        field: &'static str,
+        lo: f64,
+        hi: f64,
+        value: f64,
+    },
+    #[error("excitation file has no entry for muscle {0:?}")]
+    MissingMuscle(String),
+    #[error("excitation file lists muscle {0:?} more than once")]
+    DuplicateMuscle(String),
+    #[error("excitation file names unknown muscle {name:?} (model muscles: {})", .known.join(", "))]
+    UnknownMuscle { name: String, known: Vec<String> },
+}
+
 /// Ratio by which an excitation's period may differ from the model's revolution time (a
 /// period of 1e-9 s would make the integrator stop at a block edge every nanosecond).
 pub const PERIOD_RATIO_LIMIT: f64 = 10.0;
 
 /// Refuse an excitation period more than [`PERIOD_RATIO_LIMIT`] times shorter or longer than
 /// the revolution time `revolution` of the model's task.
-pub fn check_period(period: f64, revolution: f64) -> Result<(), String> {
+pub fn check_period(period: f64, revolution: f64) -> Result<(), ExcitationError> {
     let (lo, hi) = (
         revolution / PERIOD_RATIO_LIMIT,
         revolution * PERIOD_RATIO_LIMIT,
     );
     if !(period >= lo && period <= hi) {
-        return Err(format!(
-            "`period_s` = {period} s is not a pedaling period: it must lie within a factor {PERIOD_RATIO_LIMIT} of the task's revolution time {revolution} s, in [{lo}, {hi}] s"
-        ));
+        return Err(ExcitationError::PeriodOutOfRange {
+            period,
+            revolution,
+            lo,
+            hi,
+        });
     }
     Ok(())
 }
@@ -191,24 +232,16 @@ pub fn blocks_from_file(
     muscle_names: &[String],
     default_period: f64,
     minimum: f64,
-) -> Result<Excitation, String> {
+) -> Result<Excitation, ExcitationError> {
     if file.format_version != 1 {
-        return Err(format!(
-            "excitation file format_version {} is not supported (expected 1)",
-            file.format_version
-        ));
+        return Err(ExcitationError::FormatVersion(file.format_version));
     }
     if file.kind != "blocks" {
-        return Err(format!(
-            "excitation file kind {:?}: only \"blocks\" files are TOML (sampled excitations are CSV)",
-            file.kind
-        ));
+        return Err(ExcitationError::Kind(file.kind.clone()));
     }
     let period = file.period_s.unwrap_or(default_period);
     if !(period.is_finite() && period > 0.0) {
-        return Err(format!(
-            "`period_s` must be a positive number (got {period})"
-        ));
+        return Err(ExcitationError::Period(period));
     }
     check_period(period, default_period)?;
     for nb in &file.muscles {
@@ -218,25 +251,26 @@ pub fn blocks_from_file(
             ("magnitude", nb.magnitude, 0.0, 1.0),
         ] {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "muscle {:?}: `{field}` must lie in [{lo}, {hi}] (got {v})",
-                    nb.name
-                ));
+                return Err(ExcitationError::BlockField {
+                    muscle: nb.name.clone(),
+                    field,
+                    lo,
+                    hi,
+                    value: v,
+                });
             }
         }
     }
-    let find = |name: &str| -> Result<Block, String> {
+    let find = |name: &str| -> Result<Block, ExcitationError> {
         let hits: Vec<&NamedBlock> = file.muscles.iter().filter(|b| b.name == name).collect();
         match hits.len() {
-            0 => Err(format!("excitation file has no entry for muscle {name:?}")),
+            0 => Err(ExcitationError::MissingMuscle(name.to_string())),
             1 => Ok(Block {
                 onset_deg: hits[0].onset_deg,
                 offset_deg: hits[0].offset_deg,
                 magnitude: hits[0].magnitude,
             }),
-            _ => Err(format!(
-                "excitation file lists muscle {name:?} more than once"
-            )),
+            _ => Err(ExcitationError::DuplicateMuscle(name.to_string())),
         }
     };
     let mut blocks = Vec::new();
@@ -271,11 +305,10 @@ pub fn blocks_from_file(
     };
     for nb in &file.muscles {
         if !known.contains(&nb.name) {
-            return Err(format!(
-                "excitation file names unknown muscle {:?} (model muscles: {})",
-                nb.name,
-                known.join(", ")
-            ));
+            return Err(ExcitationError::UnknownMuscle {
+                name: nb.name.clone(),
+                known,
+            });
         }
     }
     Ok(Excitation::Blocks {

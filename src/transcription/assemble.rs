@@ -1,6 +1,8 @@
 //! The transcribed NLP: bounds, constraint values, sparse Jacobian, objective and gradient.
 
-use super::{Boundary, Dae, IntegrandRole, PointOutput, Scheme, point_output_for};
+use super::{
+    Boundary, Dae, IntegrandRole, PointOutput, Scheme, TranscriptionError, point_output_for,
+};
 use std::collections::HashMap;
 
 /// A [`Dae`] transcribed on a uniform mesh (see the module docs for the layout).
@@ -44,22 +46,20 @@ impl<D: Dae> Transcription<D> {
         boundary: Boundary,
         n_intervals: usize,
         duration: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, TranscriptionError> {
         if n_intervals < 2 {
-            return Err(format!(
-                "need at least 2 mesh intervals (got {n_intervals})"
-            ));
+            return Err(TranscriptionError::TooFewIntervals(n_intervals));
         }
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(format!("duration must be positive (got {duration})"));
+            return Err(TranscriptionError::Duration(duration));
         }
         let n_states = dae.structure().states.len();
         match &boundary {
             Boundary::Periodic { state_offsets, .. } if state_offsets.len() != n_states => {
-                return Err(format!(
-                    "periodic boundary needs {n_states} state offsets (got {})",
-                    state_offsets.len()
-                ));
+                return Err(TranscriptionError::StateOffsets {
+                    expected: n_states,
+                    got: state_offsets.len(),
+                });
             }
             Boundary::Open {
                 initial_lower,
@@ -70,9 +70,8 @@ impl<D: Dae> Transcription<D> {
                 .iter()
                 .any(|v| v.len() != dae.structure().n_vars) =>
             {
-                return Err(format!(
-                    "open boundary bounds must have {} entries each",
-                    dae.structure().n_vars
+                return Err(TranscriptionError::OpenBoundaryLength(
+                    dae.structure().n_vars,
                 ));
             }
             _ => {}
@@ -111,13 +110,13 @@ impl<D: Dae> Transcription<D> {
         let mut state_deps = vec![Vec::new(); n_states];
         for (idx, &(i, j)) in dae.structure().derivative_pattern.iter().enumerate() {
             if i >= n_states || j >= dae.structure().n_vars {
-                return Err(format!("derivative pattern entry ({i}, {j}) out of range"));
+                return Err(TranscriptionError::DerivativePattern(i, j));
             }
             state_deps[i].push((idx, j));
         }
         for &(r, j) in &dae.structure().path_pattern {
             if r >= dae.structure().n_path() || j >= dae.structure().n_vars {
-                return Err(format!("path pattern entry ({r}, {j}) out of range"));
+                return Err(TranscriptionError::PathPattern(r, j));
             }
         }
         let outputs = (0..n_points).map(|_| point_output_for(&dae)).collect();

@@ -105,6 +105,26 @@ pub enum Boundary {
     },
 }
 
+/// A transcription that cannot be built: its mesh, duration or boundary do not fit the DAE, or
+/// the DAE's declared patterns name rows or variables it does not have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TranscriptionError {
+    #[error("need at least 2 mesh intervals (got {0})")]
+    TooFewIntervals(usize),
+    #[error("duration must be positive (got {0})")]
+    Duration(f64),
+    #[error("periodic boundary needs {expected} state offsets (got {got})")]
+    StateOffsets { expected: usize, got: usize },
+    #[error("open boundary bounds must have {0} entries each")]
+    OpenBoundaryLength(usize),
+    /// A derivative-pattern entry (state i, variable j) out of range.
+    #[error("derivative pattern entry ({0}, {1}) out of range")]
+    DerivativePattern(usize, usize),
+    /// A path-pattern entry (row r, variable j) out of range.
+    #[error("path pattern entry ({0}, {1}) out of range")]
+    PathPattern(usize, usize),
+}
+
 /// How an integrand enters the NLP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IntegrandRole {
