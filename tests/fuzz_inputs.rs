@@ -395,7 +395,11 @@ fn mutated_inputs_never_panic() {
             name: "shooting config".into(),
             seed_text: toml::to_string(&table).unwrap(),
             share: 0.06,
-            load: Box::new(|t| ShootingConfig::from_toml_str(t).map(|_| ())),
+            load: Box::new(|t| {
+                ShootingConfig::from_toml_str(t)
+                    .map(|_| ())
+                    .map_err(|x| x.to_string())
+            }),
         });
     }
     {

@@ -143,7 +143,7 @@ fn temperature_reduction() {
             "format_version = 1\n[shooting.anneal]\ntemperature_reduction = {rt}\n"
         ))
     };
-    let e = cfg("3.0").unwrap_err();
+    let e = cfg("3.0").unwrap_err().to_string();
     assert!(e.contains("temperature_reduction"), "{e}");
     assert!(cfg("0.85").is_ok());
     // Goffe's temperature-finding trial runs (rt ≥ 1) are accepted with a printed note.

@@ -484,7 +484,7 @@ pub fn problem_from_args(
 ) -> Result<ShootingProblem, String> {
     let criterion = super::solve::criterion_from_arg(criterion, exponent)?;
     let config = match config {
-        Some(p) => ShootingConfig::load(p)?,
+        Some(p) => ShootingConfig::load(p).map_err(|e| e.to_string())?,
         None => ShootingConfig::default(),
     };
     ShootingProblem::new(sys, criterion, reference, config)
@@ -551,7 +551,7 @@ pub fn run(args: &AnnealArgs) -> Result<i32, String> {
     }
     let settings = problem.config.anneal.clone();
     settings.validate().map_err(|e| e.to_string())?;
-    problem.config.validate()?;
+    problem.config.validate().map_err(|e| e.to_string())?;
     if let Some(note) = crate::shooting::config::temperature_note(settings.temperature_reduction) {
         eprintln!("{note}");
     }

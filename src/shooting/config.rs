@@ -226,64 +226,107 @@ struct ConfigFile {
     shooting: ShootingConfig,
 }
 
+/// A shooting config file that cannot be used; the messages name the field at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ShootingConfigError {
+    #[error("cannot read shooting config {path}: {message}")]
+    Read { path: String, message: String },
+    /// An error in the file at `path` (its message prefixed with the path).
+    #[error("shooting config {path}: {source}")]
+    InFile {
+        path: String,
+        source: Box<ShootingConfigError>,
+    },
+    /// The TOML does not parse or does not match the schema (unknown fields included).
+    #[error("{0}")]
+    Parse(String),
+    #[error("format_version {0} not supported (expected 1)")]
+    FormatVersion(u32),
+    #[error("shooting.revolutions must be at least 1")]
+    NoRevolutions,
+    #[error(
+        "shooting.revolutions = {0} exceeds {max} (every evaluation simulates them all)",
+        max = MAX_REVOLUTIONS
+    )]
+    TooManyRevolutions(usize),
+    #[error("shooting.samples_per_revolution must be at least 4")]
+    TooFewSamples,
+    #[error(
+        "shooting.samples_per_revolution = {0} exceeds {max}",
+        max = MAX_SAMPLES_PER_REVOLUTION
+    )]
+    TooManySamples(usize),
+    #[error(
+        "shooting.anneal.temperature_reduction = {0} exceeds {max}: the temperature must fall (values in (0, 1), default 0.85); values in [1, {max}] are accepted only for temperature-finding trial runs, with a printed note",
+        max = MAX_TEMPERATURE_REDUCTION
+    )]
+    TemperatureReduction(f64),
+    #[error("shooting.rtol must lie in (0, 0.1) (got {0})")]
+    Rtol(f64),
+    #[error("shooting.failure_penalty must be positive (got {0})")]
+    FailurePenalty(f64),
+    #[error("shooting.weights.{name} must be a finite number ≥ 0 (got {value})")]
+    Weight { name: &'static str, value: f64 },
+    #[error("shooting.starts.count must be at least 1")]
+    NoStarts,
+    #[error("shooting.starts.timing_perturbation_deg must be ≥ 0")]
+    TimingPerturbation,
+    #[error("shooting.starts.magnitude_perturbation must lie in [0, 1)")]
+    MagnitudePerturbation,
+    #[error("shooting.multi_start.runs_per_start must be at least 1")]
+    NoRunsPerStart,
+    #[error("shooting.anneal: {0}")]
+    Anneal(#[from] crate::annealing::AnnealError),
+}
+
 impl ShootingConfig {
     /// Parse a config file's text.
-    pub fn from_toml_str(text: &str) -> Result<ShootingConfig, String> {
-        let f: ConfigFile = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml_str(text: &str) -> Result<ShootingConfig, ShootingConfigError> {
+        let f: ConfigFile =
+            toml::from_str(text).map_err(|e| ShootingConfigError::Parse(e.to_string()))?;
         if f.format_version != 1 {
-            return Err(format!(
-                "format_version {} not supported (expected 1)",
-                f.format_version
-            ));
+            return Err(ShootingConfigError::FormatVersion(f.format_version));
         }
         f.shooting.validate()?;
         Ok(f.shooting)
     }
 
     /// Read a config file.
-    pub fn load(path: &std::path::Path) -> Result<ShootingConfig, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read shooting config {}: {e}", path.display()))?;
-        Self::from_toml_str(&text).map_err(|e| format!("shooting config {}: {e}", path.display()))
+    pub fn load(path: &std::path::Path) -> Result<ShootingConfig, ShootingConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ShootingConfigError::Read {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text).map_err(|e| ShootingConfigError::InFile {
+            path: path.display().to_string(),
+            source: Box::new(e),
+        })
     }
 
     /// Check the fields (the annealing settings are checked by the annealer).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ShootingConfigError> {
+        use ShootingConfigError as E;
         if self.revolutions == 0 {
-            return Err("shooting.revolutions must be at least 1".into());
+            return Err(E::NoRevolutions);
         }
         if self.revolutions > MAX_REVOLUTIONS {
-            return Err(format!(
-                "shooting.revolutions = {} exceeds {MAX_REVOLUTIONS} (every evaluation simulates them all)",
-                self.revolutions
-            ));
+            return Err(E::TooManyRevolutions(self.revolutions));
         }
         if self.samples_per_revolution < 4 {
-            return Err("shooting.samples_per_revolution must be at least 4".into());
+            return Err(E::TooFewSamples);
         }
         if self.samples_per_revolution > MAX_SAMPLES_PER_REVOLUTION {
-            return Err(format!(
-                "shooting.samples_per_revolution = {} exceeds {MAX_SAMPLES_PER_REVOLUTION}",
-                self.samples_per_revolution
-            ));
+            return Err(E::TooManySamples(self.samples_per_revolution));
         }
         let rt = self.anneal.temperature_reduction;
         if rt.is_finite() && rt > MAX_TEMPERATURE_REDUCTION {
-            return Err(format!(
-                "shooting.anneal.temperature_reduction = {rt} exceeds {MAX_TEMPERATURE_REDUCTION}: the temperature must fall (values in (0, 1), default 0.85); values in [1, {MAX_TEMPERATURE_REDUCTION}] are accepted only for temperature-finding trial runs, with a printed note"
-            ));
+            return Err(E::TemperatureReduction(rt));
         }
         if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 0.1) {
-            return Err(format!(
-                "shooting.rtol must lie in (0, 0.1) (got {})",
-                self.rtol
-            ));
+            return Err(E::Rtol(self.rtol));
         }
         if !(self.failure_penalty.is_finite() && self.failure_penalty > 0.0) {
-            return Err(format!(
-                "shooting.failure_penalty must be positive (got {})",
-                self.failure_penalty
-            ));
+            return Err(E::FailurePenalty(self.failure_penalty));
         }
         let w = &self.weights;
         for (name, v) in [
@@ -294,30 +337,26 @@ impl ShootingConfig {
             ("passive_moments", w.passive_moments),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "shooting.weights.{name} must be a finite number ≥ 0 (got {v})"
-                ));
+                return Err(E::Weight { name, value: v });
             }
         }
         if self.starts.count == 0 {
-            return Err("shooting.starts.count must be at least 1".into());
+            return Err(E::NoStarts);
         }
         if !(self.starts.timing_perturbation_deg.is_finite()
             && self.starts.timing_perturbation_deg >= 0.0)
         {
-            return Err("shooting.starts.timing_perturbation_deg must be ≥ 0".into());
+            return Err(E::TimingPerturbation);
         }
         if !(self.starts.magnitude_perturbation.is_finite()
             && (0.0..1.0).contains(&self.starts.magnitude_perturbation))
         {
-            return Err("shooting.starts.magnitude_perturbation must lie in [0, 1)".into());
+            return Err(E::MagnitudePerturbation);
         }
         if self.multi_start.runs_per_start == 0 {
-            return Err("shooting.multi_start.runs_per_start must be at least 1".into());
+            return Err(E::NoRunsPerStart);
         }
-        self.anneal
-            .validate()
-            .map_err(|e| format!("shooting.anneal: {e}"))
+        Ok(self.anneal.validate()?)
     }
 }
 

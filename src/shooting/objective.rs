@@ -203,7 +203,7 @@ impl ShootingProblem {
         reference: &ReferenceSet,
         config: ShootingConfig,
     ) -> Result<ShootingProblem, String> {
-        config.validate()?;
+        config.validate().map_err(|e| e.to_string())?;
         let lookup = |name: &str| crate::criteria::tracked_channel(reference, name);
         let terms = criterion.build(Some(&lookup))?;
         let passive_in_criterion = criterion.terms.iter().any(|t| t.kind == "passive_moments");
