@@ -102,7 +102,7 @@ fn excitation_period_far_from_the_revolution_is_refused() {
         let f: BlockFile = toml::from_str(&t).unwrap();
         blocks_from_file(&f, &names, 0.75, 0.01)
     };
-    let e = with_period("1e-9").unwrap_err();
+    let e = with_period("1e-9").unwrap_err().to_string();
     assert!(e.contains("period_s") && e.contains("0.75"), "{e}");
     assert!(with_period("1e9").is_err());
     assert!(with_period("0.75").is_ok() && with_period("0.8").is_ok());
@@ -143,7 +143,7 @@ fn temperature_reduction() {
             "format_version = 1\n[shooting.anneal]\ntemperature_reduction = {rt}\n"
         ))
     };
-    let e = cfg("3.0").unwrap_err();
+    let e = cfg("3.0").unwrap_err().to_string();
     assert!(e.contains("temperature_reduction"), "{e}");
     assert!(cfg("0.85").is_ok());
     // Goffe's temperature-finding trial runs (rt ≥ 1) are accepted with a printed note.
