@@ -41,13 +41,22 @@ pub fn document(models: &[(String, crate::system::System)]) -> Result<String, St
     Ok(s)
 }
 
+/// Options of the command, parsed from the command line by `clap` (the field docs are its
+/// `--help` text; the subcommand's own help is the doc comment of its variant in `main.rs`).
+#[derive(clap::Args)]
+pub struct ValidateArgs {
+    /// Model files, reported in this order.
+    #[arg(required = true)]
+    pub models: Vec<std::path::PathBuf>,
+}
+
 /// Run the command: print the document, exit 0; invalid model files are errors (exit 2).
-pub fn run(models: &[std::path::PathBuf]) -> Result<i32, String> {
-    if models.is_empty() {
+pub fn run(args: &ValidateArgs) -> Result<i32, String> {
+    if args.models.is_empty() {
         return Err("validate: name at least one model file".to_string());
     }
     let mut loaded = Vec::new();
-    for m in models {
+    for m in &args.models {
         let sys = super::load_system(m)?;
         loaded.push((display(m), sys));
     }

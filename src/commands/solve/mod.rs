@@ -255,6 +255,34 @@ pub fn print_summary(s: &SolveSummary) {
         100.0 * s.revolution.force_effectiveness[0]
     );
     print_rmsd(s);
+    print_operating_ranges(s);
+}
+
+/// The fibre operating-length line of a result summary: the muscles whose normalised fibre
+/// length leaves [`crate::validation::OPERATING_RANGE`] over the revolution, named with their
+/// ranges.
+pub fn print_operating_ranges(s: &SolveSummary) {
+    let [lo, hi] = crate::validation::OPERATING_RANGE;
+    let outside: Vec<String> = s
+        .revolution
+        .muscles
+        .iter()
+        .filter(|(_, m)| m.fibre_length_range[0] < lo || m.fibre_length_range[1] > hi)
+        .map(|(name, m)| {
+            format!(
+                "{name} {:.2}..{:.2}",
+                m.fibre_length_range[0], m.fibre_length_range[1]
+            )
+        })
+        .collect();
+    if outside.is_empty() {
+        println!("  fibre lengths within {lo}..{hi} L_opt for every muscle");
+    } else {
+        println!(
+            "  fibre lengths outside {lo}..{hi} L_opt: {}",
+            outside.join(", ")
+        );
+    }
 }
 
 /// The RMSD line of a result summary (shared by `solve` and `anneal`).

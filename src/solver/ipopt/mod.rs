@@ -9,9 +9,10 @@
 //! [`Instant`], and run the user code inside [`std::panic::catch_unwind`], so a panic never
 //! unwinds into C++.
 //!
-//! Ipopt reads an `ipopt.opt` options file from the working directory, if there is one, when a
-//! solve starts. Options in that file can override these settings. That is Ipopt's behaviour, and
-//! the adapter does not change it.
+//! Ipopt by default reads an `ipopt.opt` options file from the working directory when a solve
+//! starts; the adapter switches that off (`option_file_name` set to empty in
+//! `settings.rs`), so a stray file cannot change a result. An explicit `option_file_name` in
+//! [`IpoptSettings::extra_options`] still reads one.
 //!
 //! The parts: this file (the solve itself: problem data, its validation, the Ipopt problem
 //! handle), `settings.rs` ([`IpoptSettings`] and the options they become), `report.rs`
