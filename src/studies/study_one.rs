@@ -33,7 +33,8 @@ pub struct SeedRow {
 pub const SEED: [SeedRow; 6] = [
     SeedRow {
         criterion: "TRACKING",
-        channels: [Some(0.43), None, None, Some(0.79), None],
+        // Pedal angle 0.73: the seed's Fig. 6.1 ("Pedal Angle RMS: 0.73", printed p. 66).
+        channels: [Some(0.43), Some(0.73), None, Some(0.79), None],
         average: 0.635,
         metabolic_w: None,
     },
@@ -68,6 +69,11 @@ pub const SEED: [SeedRow; 6] = [
         metabolic_w: None,
     },
 ];
+
+/// The seed's acceptance rule for a performance criterion: "in order for a performance-based
+/// criterion to have been considered acceptable, it was to yield an average RMSD value within
+/// 2 SD of experimental data" (Ch. 6, Methods, PDF p. 78) [SD].
+pub const ACCEPTANCE_SD: f64 = 2.0;
 
 /// RMSD channels of the seed's Table 6.2, in order.
 pub const TABLE_CHANNELS: [(&str, &str); 5] = [
@@ -230,6 +236,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             "knee",
             "ankle",
             "average RMSD",
+            "accepted (seed's rule: average ≤ 2 SD); channels > 2 SD",
             "metabolic power [W]",
             "seed average RMSD",
             "seed metabolic [W]",
@@ -254,6 +261,21 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             });
         }
         cells.push(format!("{avg:.3}"));
+        let above: Vec<&str> = TABLE_CHANNELS
+            .iter()
+            .zip(&vals)
+            .filter(|(_, v)| **v > ACCEPTANCE_SD)
+            .map(|((_, name), _)| *name)
+            .collect();
+        cells.push(format!(
+            "{}; {}",
+            if avg <= ACCEPTANCE_SD { "yes" } else { "no" },
+            if above.is_empty() {
+                "none".to_string()
+            } else {
+                above.join(", ")
+            }
+        ));
         cells.push(format!("{:.1}", s.metabolic_power_w));
         cells.push(
             seed.map(|sr| format!("{:.3}", sr.average))
@@ -268,7 +290,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     }
     let _ = writeln!(
         md,
-        "\nThe seed reports STRESS and ACT with p = 10 as its headline rows (p = 2, 3 were also tried); SMOOTH ENERGY and ENERGY per-channel values are not in the text we have.\n"
+        "\nThe seed reports STRESS and ACT with p = 10 as its headline rows (p = 2, 3 were also tried); SMOOTH ENERGY and ENERGY per-channel values are not in the text we have. Acceptance as in the seed (Ch. 6, Methods): a criterion is acceptable if its average RMSD is within {ACCEPTANCE_SD} SD of the experimental data; the channels above {ACCEPTANCE_SD} SD are listed beside it.\n"
     );
     let _ = writeln!(md, "## Convergence\n");
     convergence_section(&mut md, &runs);

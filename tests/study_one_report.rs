@@ -1,0 +1,67 @@
+//! `pedalopt study one` at a small mesh: the report's acceptance column applies the seed's rule
+//! (average RMSD within 2 SD, Ch. 6 Methods) to the numbers in the same row, and lists exactly
+//! the channels above 2 SD; the stored seed values include the TRACKING pedal angle (0.73 SD,
+//! the seed's Fig. 6.1).
+
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+fn study_one_acceptance_column_follows_the_row() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("pedalopt_study_one_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
+        .args([
+            "study",
+            "one",
+            "--nodes",
+            "6",
+            "--anneal-evaluations",
+            "0",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let lines: Vec<&str> = report.lines().collect();
+    let head = lines
+        .iter()
+        .position(|l| l.starts_with("| criterion | crank torque"))
+        .expect("the RMSD table");
+    let names = ["crank torque", "pedal angle", "hip", "knee", "ankle"];
+    let mut rows = 0;
+    for line in lines[head + 2..].iter().take_while(|l| l.starts_with('|')) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let value = |c: &str| c.split(' ').next().unwrap().parse::<f64>().unwrap();
+        let channels: Vec<f64> = (2..7).map(|i| value(cells[i])).collect();
+        let average: f64 = cells[7].parse().unwrap();
+        let (verdict, listed) = cells[8].split_once("; ").unwrap();
+        assert_eq!(verdict == "yes", average <= 2.0, "{line}");
+        let above: Vec<&str> = names
+            .iter()
+            .zip(&channels)
+            .filter(|(_, v)| **v > 2.0)
+            .map(|(n, _)| *n)
+            .collect();
+        let expected = if above.is_empty() {
+            "none".to_string()
+        } else {
+            above.join(", ")
+        };
+        assert_eq!(listed, expected, "{line}");
+        if cells[1] == "TRACKING" {
+            assert!(cells[3].contains("(seed 0.73)"), "{line}");
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 10, "ten criteria in the table");
+    let _ = std::fs::remove_dir_all(&out);
+}
