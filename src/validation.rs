@@ -21,7 +21,7 @@
 //!   equilibrium, relaxed (activation = the model's minimum excitation) and fully active, over
 //!   the revolution; a range reaching outside [[`OPERATING_RANGE`]] is flagged.
 
-use crate::model::{Model, PassiveMoment};
+use crate::model::PassiveMoment;
 use crate::muscle::contraction::isometric_fibre_length;
 use crate::reference::{Channel, ReferenceSet};
 use crate::skeleton::Leg;
@@ -79,21 +79,6 @@ pub fn reference_revolution(
                 crank_deg: d as f64,
                 beta: sys.skeleton.joint_angles(&psi),
             })
-        })
-        .collect()
-}
-
-/// Tendon force of every muscle in static equilibrium at activation `a` [N] (0 where no
-/// equilibrium is found on the scanned fibre-length range).
-fn relaxed_forces(model: &Model, beta: &[f64; 3], a: f64) -> Vec<f64> {
-    model
-        .muscles
-        .iter()
-        .map(|m| {
-            let l = m.path.length(beta);
-            isometric_fibre_length(m, a, l)
-                .map(|ln| crate::muscle::contraction::evaluate(m, a, ln, 0.0, l).tendon_force)
-                .unwrap_or(0.0)
         })
         .collect()
 }
@@ -156,14 +141,10 @@ pub fn passive_comparison(sys: &System, revolution: &[Posture]) -> PassiveCompar
     let rows: Vec<PassiveRow> = revolution
         .iter()
         .map(|p| {
-            let forces = relaxed_forces(model, &p.beta, 0.0);
-            let paths = sys.paths(&p.beta);
-            let mut muscles = [0.0; 3];
-            for (path, f) in paths.iter().zip(&forces) {
-                for j in 0..3 {
-                    muscles[j] += path.moment_arm[j] * f;
-                }
-            }
+            let forces = crate::strength::isometric_forces(sys, &p.beta, 0.0);
+            let muscles = sys
+                .joint_moments(&p.beta, &sys.paths(&p.beta), &forces, false)
+                .muscle;
             PassiveRow {
                 crank_deg: p.crank_deg,
                 beta_deg: p.beta.map(f64::to_degrees),
@@ -527,6 +508,7 @@ pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Model;
 
     fn standard() -> (System, ReferenceSet) {
         let model =

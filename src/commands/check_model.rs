@@ -1,25 +1,20 @@
 //! `pedalopt check-model <file>`: validate a model file and print a readable summary.
 
-use crate::reference::{Channel, ReferenceSet};
-use crate::skeleton::Leg;
-use crate::skeleton::kinematics::leg_inverse_kinematics;
+use crate::reference::ReferenceSet;
 use crate::system::System;
 use std::fmt::Write;
 use std::path::PathBuf;
 
 /// Joint-angle ranges [deg] over a revolution when the foot follows the reference pedal-angle
-/// profile (SPEC §7); `None` where the leg cannot reach the pedal.
+/// profile (SPEC §7), from [`crate::validation::reference_revolution`] at every degree; `None`
+/// where the leg cannot reach the pedal.
 pub fn reference_joint_ranges(sys: &System, reference: &ReferenceSet) -> Option<[[f64; 2]; 3]> {
-    let foot = reference.channel(Channel::FootAngle);
+    let revolution = crate::validation::reference_revolution(sys, reference, 1).ok()?;
     let mut r = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
-    for d in 0..360 {
-        let th = (d as f64).to_radians();
-        let psi3 = -foot.mean(th).value.to_radians();
-        let psi = leg_inverse_kinematics(&sys.skeleton, Leg::Right, th, psi3)?;
-        let beta = sys.skeleton.joint_angles(&psi);
+    for p in &revolution {
         for j in 0..3 {
-            r[j][0] = r[j][0].min(beta[j].to_degrees());
-            r[j][1] = r[j][1].max(beta[j].to_degrees());
+            r[j][0] = r[j][0].min(p.beta[j].to_degrees());
+            r[j][1] = r[j][1].max(p.beta[j].to_degrees());
         }
     }
     Some(r)
