@@ -5,7 +5,7 @@
 //! re-simulates each side on its own model, and `split-model` never overwrites its input.
 //! Solves are tiny (N = 4, a few iterations), anneals a few evaluations.
 
-use pedalopt::io::result_dir::{ResultDir, hash_bytes};
+use pedalopt::io::result_dir::{ResultDir, ResultDirError, hash_bytes};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -122,7 +122,7 @@ fn result_dir_is_complete_or_absent() {
             return Err("simulated failure mid-write".into());
         }
         std::fs::write(rd.path().join("summary.json"), "{}").unwrap();
-        rd.commit()
+        Ok(rd.commit()?)
     };
     assert!(write(true).is_err());
     assert!(!target.exists(), "no half-written result");
@@ -141,13 +141,18 @@ fn result_dir_is_complete_or_absent() {
     assert!(target.join("marker").is_file() && target.join("summary.json").is_file());
     // Without permission to replace, an existing result is refused before anything is created.
     let e = ResultDir::prepare(&target, false, "--out").unwrap_err();
-    assert!(e.contains("exists"), "{e}");
+    assert!(matches!(e, ResultDirError::Exists { .. }), "{e}");
+    assert!(e.to_string().contains("exists"), "{e}");
     // A directory that is not a result is never deleted, even with --force.
     let other = dir.join("models");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("standard.toml"), "keep").unwrap();
     let e = ResultDir::prepare(&other, true, "--out").unwrap_err();
-    assert!(e.contains("not a pedalopt result directory"), "{e}");
+    assert!(matches!(e, ResultDirError::NotAResultDir { .. }), "{e}");
+    assert!(
+        e.to_string().contains("not a pedalopt result directory"),
+        "{e}"
+    );
     assert!(other.join("standard.toml").is_file());
     assert!(ResultDir::prepare(Path::new("."), true, "--out").is_err());
     let _ = std::fs::remove_dir_all(&dir);

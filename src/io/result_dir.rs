@@ -20,6 +20,173 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The errors of result directories, output files and provenance checks. Each names the file
+/// (and the command-line option, where there is one) it is about.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ResultDirError {
+    /// A file to hash could not be read.
+    #[error("cannot read {} to hash it: {source}", .path.display())]
+    Hash {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The model file's contents differ from those the result was made with.
+    #[error(
+        "{} was made with model {recorded_path} ({recorded_hash}), but {} has different contents ({hash}); refusing to use a result with another model (give the model it was made with, e.g. --model {recorded_path})",
+        .result.display(),
+        .model.display()
+    )]
+    ModelMismatch {
+        result: PathBuf,
+        recorded_path: String,
+        recorded_hash: String,
+        model: PathBuf,
+        hash: String,
+    },
+    /// The model file a result names is gone.
+    #[error(
+        "{} was made with model {}, which is not there any more; give the model with --model",
+        .result.display(),
+        .model.display()
+    )]
+    ModelMissing { result: PathBuf, model: PathBuf },
+    /// An output path is the input file.
+    #[error(
+        "{what} {} is the input file {}; refusing to overwrite the input (choose another output path)",
+        .out.display(),
+        .input.display()
+    )]
+    OverwritesInput {
+        what: String,
+        out: PathBuf,
+        input: PathBuf,
+    },
+    /// An output file path names a directory.
+    #[error("{option} {} is a directory; give a file path", .out.display())]
+    OutputIsDirectory { option: String, out: PathBuf },
+    /// An output file exists and `--force` is not given.
+    #[error(
+        "{option} {} exists; refusing to replace it (add --force to replace it)",
+        .out.display()
+    )]
+    OutputExists { option: String, out: PathBuf },
+    /// The directory of an output file could not be created.
+    #[error("cannot create the directory of {option} {}: {source}", .out.display())]
+    OutputDirectory {
+        option: String,
+        out: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file could not be written (to its temporary sibling).
+    #[error("cannot write {}: {source}", .path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A written file could not be renamed into place.
+    #[error("cannot move {} into place: {source}", .path.display())]
+    MoveFile {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A result directory path that does not name a directory (empty, `.`, `..`, `/`).
+    #[error(
+        "{option} {:?} does not name a directory to create (give e.g. out/run1)",
+        .target.display().to_string()
+    )]
+    NotADirectoryName { option: String, target: PathBuf },
+    /// A result directory path names an existing file.
+    #[error(
+        "{option} {} exists and is not a directory; refusing to replace it",
+        .target.display()
+    )]
+    NotADirectory { option: String, target: PathBuf },
+    /// A result directory exists and replacing it is not allowed.
+    #[error(
+        "{option} {} exists; refusing to replace an earlier result (add --force to replace it, or choose another directory)",
+        .target.display()
+    )]
+    Exists { option: String, target: PathBuf },
+    /// A directory to replace is not a pedalopt result (none of [`RESULT_MARKERS`] in it).
+    #[error(
+        "{option} {} exists and is not a pedalopt result directory (none of {} in it); refusing to delete it, even with --force",
+        .target.display(),
+        RESULT_MARKERS.join(", ")
+    )]
+    NotAResultDir { option: String, target: PathBuf },
+    /// The parent of a result directory could not be created.
+    #[error(
+        "{option} {}: cannot create its parent directory {}: {source}",
+        .target.display(),
+        .parent.display()
+    )]
+    CreateParent {
+        option: String,
+        target: PathBuf,
+        parent: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A temporary directory left by an earlier run could not be removed.
+    #[error("cannot remove the stale temporary {}: {source}", .partial.display())]
+    RemoveStale {
+        partial: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The temporary directory could not be created (the location is not writable).
+    #[error(
+        "{option} {}: cannot write there (creating {} failed: {source})",
+        .target.display(),
+        .partial.display()
+    )]
+    NotWritable {
+        option: String,
+        target: PathBuf,
+        partial: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The target appeared while the result was written (and replacing it is not allowed).
+    #[error(
+        "{} appeared while this result was written; the result stays in {}",
+        .target.display(),
+        .partial.display()
+    )]
+    AppearedMeanwhile { target: PathBuf, partial: PathBuf },
+    /// The earlier result could not be moved aside.
+    #[error("cannot move the earlier {} aside: {source}", .target.display())]
+    MoveAside {
+        target: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The finished directory could not be renamed into place.
+    #[error(
+        "cannot move {} into place as {}: {source}",
+        .partial.display(),
+        .target.display()
+    )]
+    Commit {
+        partial: PathBuf,
+        target: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// The command layer reports errors as text (see `crate::commands`).
+impl From<ResultDirError> for String {
+    fn from(e: ResultDirError) -> String {
+        e.to_string()
+    }
+}
+
 /// FNV-1a 64 of `bytes`, as `fnv1a64:<16 hex digits>`.
 pub fn hash_bytes(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -31,9 +198,11 @@ pub fn hash_bytes(bytes: &[u8]) -> String {
 }
 
 /// [`hash_bytes`] of a file's contents.
-pub fn hash_file(path: &Path) -> Result<String, String> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| format!("cannot read {} to hash it: {e}", path.display()))?;
+pub fn hash_file(path: &Path) -> Result<String, ResultDirError> {
+    let bytes = std::fs::read(path).map_err(|source| ResultDirError::Hash {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(hash_bytes(&bytes))
 }
 
@@ -80,7 +249,7 @@ impl Provenance {
         model: &Path,
         criterion: Option<&str>,
         settings: serde_json::Value,
-    ) -> Result<Provenance, String> {
+    ) -> Result<Provenance, ResultDirError> {
         Ok(Provenance {
             model_path: absolute(model).display().to_string(),
             model_hash: hash_file(model)?,
@@ -98,7 +267,7 @@ pub fn check_model(
     result: &Path,
     recorded: Option<&Provenance>,
     model: &Path,
-) -> Result<(), String> {
+) -> Result<(), ResultDirError> {
     let Some(p) = recorded else {
         eprintln!(
             "warning: {} records no model hash (written by an older pedalopt); cannot check that it was made with {}",
@@ -109,15 +278,13 @@ pub fn check_model(
     };
     let hash = hash_file(model)?;
     if hash != p.model_hash {
-        return Err(format!(
-            "{} was made with model {} ({}), but {} has different contents ({}); refusing to use a result with another model (give the model it was made with, e.g. --model {})",
-            result.display(),
-            p.model_path,
-            p.model_hash,
-            model.display(),
+        return Err(ResultDirError::ModelMismatch {
+            result: result.to_path_buf(),
+            recorded_path: p.model_path.clone(),
+            recorded_hash: p.model_hash.clone(),
+            model: model.to_path_buf(),
             hash,
-            p.model_path
-        ));
+        });
     }
     Ok(())
 }
@@ -128,63 +295,70 @@ pub fn recorded_model(
     result: &Path,
     recorded: Option<&Provenance>,
     legacy: &str,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, ResultDirError> {
     let path = PathBuf::from(recorded.map(|p| p.model_path.as_str()).unwrap_or(legacy));
     if !path.is_file() {
-        return Err(format!(
-            "{} was made with model {}, which is not there any more; give the model with --model",
-            result.display(),
-            path.display()
-        ));
+        return Err(ResultDirError::ModelMissing {
+            result: result.to_path_buf(),
+            model: path,
+        });
     }
     Ok(path)
 }
 
 /// Refuse to write `out` over the input file `input` (compared as canonical paths).
-pub fn refuse_overwrite_of_input(out: &Path, input: &Path, what: &str) -> Result<(), String> {
+pub fn refuse_overwrite_of_input(
+    out: &Path,
+    input: &Path,
+    what: &str,
+) -> Result<(), ResultDirError> {
     if canonical_target(out) == canonical_target(input) {
-        return Err(format!(
-            "{what} {} is the input file {}; refusing to overwrite the input (choose another output path)",
-            out.display(),
-            input.display()
-        ));
+        return Err(ResultDirError::OverwritesInput {
+            what: what.to_string(),
+            out: out.to_path_buf(),
+            input: input.to_path_buf(),
+        });
     }
     Ok(())
 }
 
 /// Refuse an existing output file unless `force`; create its parent directory.
-pub fn check_output_file(out: &Path, force: bool, option: &str) -> Result<(), String> {
+pub fn check_output_file(out: &Path, force: bool, option: &str) -> Result<(), ResultDirError> {
     if out.is_dir() {
-        return Err(format!(
-            "{option} {} is a directory; give a file path",
-            out.display()
-        ));
+        return Err(ResultDirError::OutputIsDirectory {
+            option: option.to_string(),
+            out: out.to_path_buf(),
+        });
     }
     if out.exists() && !force {
-        return Err(format!(
-            "{option} {} exists; refusing to replace it (add --force to replace it)",
-            out.display()
-        ));
+        return Err(ResultDirError::OutputExists {
+            option: option.to_string(),
+            out: out.to_path_buf(),
+        });
     }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            format!(
-                "cannot create the directory of {} {}: {e}",
-                option,
-                out.display()
-            )
+        std::fs::create_dir_all(dir).map_err(|source| ResultDirError::OutputDirectory {
+            option: option.to_string(),
+            out: out.to_path_buf(),
+            source,
         })?;
     }
     Ok(())
 }
 
 /// Write `contents` to `path` through a temporary sibling renamed into place.
-pub fn write_file_atomic(path: &Path, contents: &[u8]) -> Result<(), String> {
+pub fn write_file_atomic(path: &Path, contents: &[u8]) -> Result<(), ResultDirError> {
     let tmp = sibling(path, "partial");
-    std::fs::write(&tmp, contents).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    std::fs::write(&tmp, contents).map_err(|source| ResultDirError::Write {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::rename(&tmp, path).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        format!("cannot move {} into place: {e}", path.display())
+        ResultDirError::MoveFile {
+            path: path.to_path_buf(),
+            source,
+        }
     })
 }
 
@@ -222,58 +396,56 @@ impl ResultDir {
     /// Check the output location and create the temporary directory. `option` names the
     /// command-line option (for messages); `replace` allows replacing an existing `target`
     /// (`--force`, or `--resume` of the run stored there).
-    pub fn prepare(target: &Path, replace: bool, option: &str) -> Result<ResultDir, String> {
+    pub fn prepare(
+        target: &Path,
+        replace: bool,
+        option: &str,
+    ) -> Result<ResultDir, ResultDirError> {
+        let option_and_target = || (option.to_string(), target.to_path_buf());
         if target.as_os_str().is_empty() || target.file_name().is_none() {
-            return Err(format!(
-                "{option} {:?} does not name a directory to create (give e.g. out/run1)",
-                target.display().to_string()
-            ));
+            let (option, target) = option_and_target();
+            return Err(ResultDirError::NotADirectoryName { option, target });
         }
         if target.exists() {
             if !target.is_dir() {
-                return Err(format!(
-                    "{option} {} exists and is not a directory; refusing to replace it",
-                    target.display()
-                ));
+                let (option, target) = option_and_target();
+                return Err(ResultDirError::NotADirectory { option, target });
             }
             if !replace {
-                return Err(format!(
-                    "{option} {} exists; refusing to replace an earlier result (add --force to replace it, or choose another directory)",
-                    target.display()
-                ));
+                let (option, target) = option_and_target();
+                return Err(ResultDirError::Exists { option, target });
             }
             if !is_result_dir(target) {
-                return Err(format!(
-                    "{option} {} exists and is not a pedalopt result directory (none of {} in it); refusing to delete it, even with --force",
-                    target.display(),
-                    RESULT_MARKERS.join(", ")
-                ));
+                let (option, target) = option_and_target();
+                return Err(ResultDirError::NotAResultDir { option, target });
             }
         }
         if let Some(parent) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent).map_err(|e| {
-                format!(
-                    "{option} {}: cannot create its parent directory {}: {e}",
-                    target.display(),
-                    parent.display()
-                )
+            std::fs::create_dir_all(parent).map_err(|source| {
+                let (option, target) = option_and_target();
+                ResultDirError::CreateParent {
+                    option,
+                    target,
+                    parent: parent.to_path_buf(),
+                    source,
+                }
             })?;
         }
         let partial = sibling(target, "partial");
         if partial.exists() {
-            std::fs::remove_dir_all(&partial).map_err(|e| {
-                format!(
-                    "cannot remove the stale temporary {}: {e}",
-                    partial.display()
-                )
+            std::fs::remove_dir_all(&partial).map_err(|source| ResultDirError::RemoveStale {
+                partial: partial.clone(),
+                source,
             })?;
         }
-        std::fs::create_dir(&partial).map_err(|e| {
-            format!(
-                "{option} {}: cannot write there (creating {} failed: {e})",
-                target.display(),
-                partial.display()
-            )
+        std::fs::create_dir(&partial).map_err(|source| {
+            let (option, target) = option_and_target();
+            ResultDirError::NotWritable {
+                option,
+                target,
+                partial: partial.clone(),
+                source,
+            }
         })?;
         Ok(ResultDir {
             target: target.to_path_buf(),
@@ -301,34 +473,31 @@ impl ResultDir {
     }
 
     /// Move the finished directory into place (replacing an earlier one if allowed).
-    pub fn commit(mut self) -> Result<PathBuf, String> {
+    pub fn commit(mut self) -> Result<PathBuf, ResultDirError> {
         let mut old = None;
         if self.target.exists() {
             if !self.replace {
-                return Err(format!(
-                    "{} appeared while this result was written; the result stays in {}",
-                    self.target.display(),
-                    self.partial.display()
-                ));
+                return Err(ResultDirError::AppearedMeanwhile {
+                    target: self.target.clone(),
+                    partial: self.partial.clone(),
+                });
             }
             let o = sibling(&self.target, "old");
-            std::fs::rename(&self.target, &o).map_err(|e| {
-                format!(
-                    "cannot move the earlier {} aside: {e}",
-                    self.target.display()
-                )
+            std::fs::rename(&self.target, &o).map_err(|source| ResultDirError::MoveAside {
+                target: self.target.clone(),
+                source,
             })?;
             old = Some(o);
         }
-        std::fs::rename(&self.partial, &self.target).map_err(|e| {
+        std::fs::rename(&self.partial, &self.target).map_err(|source| {
             if let Some(o) = &old {
                 let _ = std::fs::rename(o, &self.target);
             }
-            format!(
-                "cannot move {} into place as {}: {e}",
-                self.partial.display(),
-                self.target.display()
-            )
+            ResultDirError::Commit {
+                partial: self.partial.clone(),
+                target: self.target.clone(),
+                source,
+            }
         })?;
         if let Some(o) = old {
             let _ = std::fs::remove_dir_all(o);
@@ -356,5 +525,48 @@ mod tests {
         assert_eq!(hash_bytes(b""), "fnv1a64:cbf29ce484222325");
         assert_eq!(hash_bytes(b"a"), "fnv1a64:af63dc4c8601ec8c");
         assert_eq!(hash_bytes(b"foobar"), "fnv1a64:85944171f73967e8");
+    }
+
+    /// Refusals that no command-line test reaches: an output file path that is a directory, a
+    /// result directory path that is a file or names no directory, a recorded model that is
+    /// gone. Each names the option and the path.
+    #[test]
+    fn refusals_name_the_option_and_the_path() {
+        let dir = std::env::temp_dir().join(format!("pedalopt-result-dir-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let e = check_output_file(&dir, true, "--report").unwrap_err();
+        assert!(matches!(e, ResultDirError::OutputIsDirectory { .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "--report {} is a directory; give a file path",
+                dir.display()
+            )
+        );
+        let file = dir.join("a_file");
+        std::fs::write(&file, "keep").unwrap();
+        let e = check_output_file(&file, false, "--out").unwrap_err();
+        assert!(matches!(e, ResultDirError::OutputExists { .. }), "{e}");
+        assert!(check_output_file(&file, true, "--out").is_ok());
+        let e = ResultDir::prepare(&file, true, "--out").unwrap_err();
+        assert!(matches!(e, ResultDirError::NotADirectory { .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "--out {} exists and is not a directory; refusing to replace it",
+                file.display()
+            )
+        );
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+        let e = ResultDir::prepare(Path::new(".."), true, "--out").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--out \"..\" does not name a directory to create (give e.g. out/run1)"
+        );
+        let gone = dir.join("gone.toml");
+        let e = recorded_model(&file, None, gone.to_str().unwrap()).unwrap_err();
+        assert!(matches!(e, ResultDirError::ModelMissing { .. }), "{e}");
+        assert!(e.to_string().contains("gone.toml"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
