@@ -381,7 +381,11 @@ fn mutated_inputs_never_panic() {
             name: format!("criterion file ({preset})"),
             seed_text: toml::to_string(&c).unwrap(),
             share: 0.04,
-            load: Box::new(|t| CriterionConfig::from_toml_str(t, "fuzz.toml").map(|_| ())),
+            load: Box::new(|t| {
+                CriterionConfig::from_toml_str(t, "fuzz.toml")
+                    .map(|_| ())
+                    .map_err(|x| x.to_string())
+            }),
         });
     }
     {

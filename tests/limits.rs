@@ -110,7 +110,9 @@ fn excitation_period_far_from_the_revolution_is_refused() {
 
 #[test]
 fn criterion_exponents() {
-    let e = CriterionConfig::preset("ACT", Some(1000.0)).unwrap_err();
+    let e = CriterionConfig::preset("ACT", Some(1000.0))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("1000") && e.contains("underflow"), "{e}");
     assert!(CriterionConfig::preset("STRESS", Some(100.0)).is_ok());
     let file = |kind: &str, exponent: &str| {
@@ -120,6 +122,7 @@ fn criterion_exponents() {
             ),
             "test.toml",
         )
+        .map_err(|e| e.to_string())
     };
     let e = file("activation", "exponent = 1000").unwrap_err();
     assert!(

@@ -150,7 +150,7 @@ pub fn criterion_from_label(label: &str) -> Result<CriterionConfig, String> {
         if let Some(rest) = upper.strip_prefix(base)
             && let Ok(p) = rest.parse::<f64>()
         {
-            return CriterionConfig::preset(base, Some(p));
+            return Ok(CriterionConfig::preset(base, Some(p))?);
         }
     }
     Err(format!(

@@ -5,6 +5,7 @@
 //! (Longer than 800 lines on purpose: the terms and their registry entries stay in one file so
 //! that adding a term touches one file; each term is a self-contained block.)
 
+use super::error::CriterionError;
 use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
 use crate::muscle::contraction::{
@@ -82,10 +83,10 @@ pub const BUILT_IN: &[TermKind] = &[
                 .reference_moment
                 .unwrap_or(PASSIVE_REFERENCE_MOMENT);
             if !(r.is_finite() && r > 0.0) {
-                return Err(format!(
-                    "{} must be positive (got {r})",
-                    c.field("reference_moment")
-                ));
+                return Err(CriterionError::ReferenceMoment {
+                    field: c.field("reference_moment"),
+                    value: r,
+                });
             }
             Ok(Box::new(PassiveMoments { reference: r }))
         },
@@ -103,37 +104,41 @@ pub const BUILT_IN: &[TermKind] = &[
 /// Reference passive moment M_ref of pen4 [N m] (the default of `reference_moment`).
 pub const PASSIVE_REFERENCE_MOMENT: f64 = 10.0;
 
-fn required_exponent(c: &BuildContext) -> Result<f64, String> {
+fn required_exponent(c: &BuildContext) -> Result<f64, CriterionError> {
     let field = c.field("exponent");
-    let e = c
-        .config
-        .exponent
-        .ok_or_else(|| format!("{field} is required for kind {:?}", c.config.kind))?;
+    let Some(e) = c.config.exponent else {
+        return Err(CriterionError::MissingExponent {
+            field,
+            kind: c.config.kind.clone(),
+        });
+    };
     if !(e.is_finite() && e >= 1.0) {
-        return Err(format!("{field} must be ≥ 1 (got {e})"));
+        return Err(CriterionError::ExponentBelowOne { field, exponent: e });
     }
     super::config::check_exponent_cap(&field, e)?;
     Ok(e)
 }
 
-fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, String> {
+fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError> {
     let names = c
         .config
         .channels
         .as_ref()
-        .ok_or_else(|| format!("{} is required for tracking", c.field("channels")))?;
+        .ok_or_else(|| CriterionError::MissingChannels {
+            field: c.field("channels"),
+        })?;
     if names.is_empty() {
-        return Err(format!(
-            "{} must name at least one channel",
-            c.field("channels")
-        ));
+        return Err(CriterionError::NoChannels {
+            field: c.field("channels"),
+        });
     }
-    let lookup = c
-        .reference
-        .ok_or_else(|| "tracking needs reference data".to_string())?;
+    let lookup = c.reference.ok_or(CriterionError::NoReference)?;
     let mut channels = Vec::new();
     for n in names {
-        let (quantity, r) = lookup(n).map_err(|e| format!("{}: {e}", c.field("channels")))?;
+        let (quantity, r) = lookup(n).map_err(|source| CriterionError::Channel {
+            field: c.field("channels"),
+            source,
+        })?;
         channels.push(TrackedChannel {
             quantity,
             reference: r,

@@ -3,6 +3,7 @@
 //! Shared by collocation (`crate::solve`) and shooting (`crate::shooting`).
 
 use super::builtin::{PeriodicReference, TrackedQuantity};
+use super::error::ChannelError;
 use crate::reference::{ChannelCurve, ReferenceSet};
 use std::sync::Arc;
 
@@ -24,7 +25,7 @@ impl PeriodicReference for CurveReference {
 pub fn tracked_channel(
     reference: &ReferenceSet,
     name: &str,
-) -> Result<(TrackedQuantity, Arc<dyn PeriodicReference>), String> {
+) -> Result<(TrackedQuantity, Arc<dyn PeriodicReference>), ChannelError> {
     let quantity = match name {
         "pedal_force_x" => TrackedQuantity::PedalForceX,
         "pedal_force_y" => TrackedQuantity::PedalForceY,
@@ -34,13 +35,15 @@ pub fn tracked_channel(
         "knee_moment" => TrackedQuantity::JointMoment(1),
         "ankle_moment" => TrackedQuantity::JointMoment(2),
         other => {
-            return Err(format!(
-                "unknown tracking channel {other:?} (pedal_force_x, pedal_force_y, pedal_angle_deg, crank_torque, hip_moment, knee_moment, ankle_moment)"
-            ));
+            return Err(ChannelError::Unknown {
+                name: other.to_string(),
+            });
         }
     };
     let curve = reference
         .get(name)
-        .ok_or_else(|| format!("the reference data have no channel {name:?}"))?;
+        .ok_or_else(|| ChannelError::NotInReference {
+            name: name.to_string(),
+        })?;
     Ok((quantity, Arc::new(CurveReference(curve.clone()))))
 }

@@ -21,12 +21,13 @@
 
 use super::WeightedTerm;
 use super::builtin::*;
+use super::error::{ChannelError, CriterionError};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Looks a tracked channel up by name: the model quantity and its reference curve.
 pub type ChannelLookup<'a> =
-    &'a dyn Fn(&str) -> Result<(TrackedQuantity, Arc<dyn PeriodicReference>), String>;
+    &'a dyn Fn(&str) -> Result<(TrackedQuantity, Arc<dyn PeriodicReference>), ChannelError>;
 
 /// One term of a configured criterion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -129,11 +130,12 @@ pub fn reweight_for_exponent(weight: f64, from: f64, to: f64) -> f64 {
     weight * TYPICAL_LEVEL.powf(from - to)
 }
 
-pub(crate) fn check_exponent_cap(field: &str, e: f64) -> Result<(), String> {
+pub(crate) fn check_exponent_cap(field: &str, e: f64) -> Result<(), CriterionError> {
     if e > MAX_EXPONENT {
-        return Err(format!(
-            "{field} = {e} exceeds {MAX_EXPONENT}: activations and stresses below 1 raised to it underflow to 0, so the criterion and its derivatives vanish (the seed uses 2, 3 and 10)"
-        ));
+        return Err(CriterionError::ExponentTooLarge {
+            field: field.to_string(),
+            exponent: e,
+        });
     }
     Ok(())
 }
@@ -147,16 +149,19 @@ impl CriterionConfig {
     /// ENERGY 1 / 600 J (≈ the muscles' metabolic energy per revolution), FDOT 1 / (18 · 25 s⁻²)
     /// — so that pen4 (weight [`PASSIVE_WEIGHT`]) is of the same order. TRACKING has no pen4
     /// (seed Ch. 6).
-    pub fn preset(name: &str, exponent: Option<f64>) -> Result<CriterionConfig, String> {
+    pub fn preset(name: &str, exponent: Option<f64>) -> Result<CriterionConfig, CriterionError> {
         let upper = name.to_uppercase().replace('_', "-");
         let p = exponent.unwrap_or(10.0);
         if exponent.is_some() && !matches!(upper.as_str(), "STRESS" | "ACT") {
-            return Err(format!(
-                "--exponent applies to STRESS and ACT only (criterion {name})"
-            ));
+            return Err(CriterionError::ExponentNotApplicable {
+                criterion: name.to_string(),
+            });
         }
         if !(p.is_finite() && p >= 1.0) {
-            return Err(format!("exponent must be ≥ 1 (got {p})"));
+            return Err(CriterionError::ExponentBelowOne {
+                field: "exponent".into(),
+                exponent: p,
+            });
         }
         check_exponent_cap("--exponent", p)?;
         let norm = power_term_normalisation(p);
@@ -182,10 +187,9 @@ impl CriterionConfig {
             ],
             "FDOT" => vec![term("force_rate", 1.0 / (18.0 * 25.0), None), passive()],
             _ => {
-                return Err(format!(
-                    "unknown criterion {name:?} (built-in: {}; or give a criterion file)",
-                    PRESET_NAMES.join(", ")
-                ));
+                return Err(CriterionError::UnknownPreset {
+                    name: name.to_string(),
+                });
             }
         };
         let label = if matches!(upper.as_str(), "STRESS" | "ACT") {
@@ -202,27 +206,33 @@ impl CriterionConfig {
     }
 
     /// Read a criterion file (TOML).
-    pub fn load(path: &std::path::Path) -> Result<CriterionConfig, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read criterion file {}: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<CriterionConfig, CriterionError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CriterionError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
     /// Parse and check a criterion file's text; `origin` names it in errors. The terms are
     /// checked as [`CriterionConfig::build`] does (except the tracked channels, which need the
     /// reference data), so that a bad term is reported before any work.
-    pub fn from_toml_str(text: &str, origin: &str) -> Result<CriterionConfig, String> {
-        let c: CriterionConfig =
-            toml::from_str(text).map_err(|e| format!("criterion file {origin}: {e}"))?;
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<CriterionConfig, CriterionError> {
+        let c: CriterionConfig = toml::from_str(text).map_err(|source| CriterionError::Parse {
+            origin: origin.to_string(),
+            source,
+        })?;
         if c.format_version != 1 {
-            return Err(format!(
-                "criterion file {origin}: format_version {} not supported (expected 1)",
-                c.format_version
-            ));
+            return Err(CriterionError::Version {
+                origin: origin.to_string(),
+                found: c.format_version,
+            });
         }
         if !c.needs_reference() {
-            c.build(None)
-                .map_err(|e| format!("criterion file {origin}: {e}"))?;
+            c.build(None).map_err(|e| CriterionError::InFile {
+                origin: origin.to_string(),
+                source: Box::new(e),
+            })?;
         }
         Ok(c)
     }
@@ -235,19 +245,22 @@ impl CriterionConfig {
     }
 
     /// Build the terms. `reference` supplies tracked channels by name (required for tracking).
-    pub fn build(&self, reference: Option<ChannelLookup<'_>>) -> Result<Vec<WeightedTerm>, String> {
+    pub fn build(
+        &self,
+        reference: Option<ChannelLookup<'_>>,
+    ) -> Result<Vec<WeightedTerm>, CriterionError> {
         if self.terms.is_empty() {
-            return Err(format!("criterion {:?} has no terms", self.name));
+            return Err(CriterionError::NoTerms {
+                name: self.name.clone(),
+            });
         }
         let mut out = Vec::new();
         for (i, t) in self.terms.iter().enumerate() {
-            let field = |f: &str| format!("term[{i}].{f}");
             if !t.weight.is_finite() || t.weight < 0.0 {
-                return Err(format!(
-                    "{} must be a finite non-negative number (got {})",
-                    field("weight"),
-                    t.weight
-                ));
+                return Err(CriterionError::Weight {
+                    field: format!("term[{i}].weight"),
+                    weight: t.weight,
+                });
             }
             let built = super::registry::build(&super::registry::BuildContext {
                 config: t,
@@ -267,7 +280,7 @@ impl CriterionConfig {
 mod tests {
     use super::*;
 
-    fn parse(text: &str) -> Result<CriterionConfig, String> {
+    fn parse(text: &str) -> Result<CriterionConfig, CriterionError> {
         let dir = std::env::temp_dir().join(format!("pedalopt-criterion-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join(format!("c{}.toml", text.len()));
@@ -294,11 +307,116 @@ mod tests {
         assert_eq!(c.hessian, Some(HessianChoice::LimitedMemory));
         let c = parse(&format!("{base}{term}")).unwrap();
         assert_eq!(c.hessian, None);
-        let e = parse(&format!("{base}hessian = \"newton\"\n{term}")).unwrap_err();
+        let e = parse(&format!("{base}hessian = \"newton\"\n{term}"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("newton") && e.contains("exact"), "{e}");
-        let e = parse(&format!("{base}hesian = \"exact\"\n{term}")).unwrap_err();
+        let e = parse(&format!("{base}hesian = \"exact\"\n{term}"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("hesian"), "{e}");
         let e = parse(&format!("format_version = 2\nname = \"X\"\n{term}")).unwrap_err();
-        assert!(e.contains("format_version"), "{e}");
+        assert!(matches!(e, CriterionError::Version { found: 2, .. }), "{e}");
+        assert!(e.to_string().contains("format_version"), "{e}");
+    }
+
+    /// Each bad term field is refused by its own variant, named as the file spells it. No
+    /// other test reaches these (the presets never trip them).
+    #[test]
+    fn bad_terms_are_named_by_their_field() {
+        let file = |terms: &str| {
+            CriterionConfig::from_toml_str(
+                &format!("format_version = 1\nname = \"x\"\n{terms}"),
+                "c.toml",
+            )
+            .unwrap_err()
+        };
+        let inner = |e: CriterionError| match e {
+            CriterionError::InFile { origin, source } => {
+                assert_eq!(origin, "c.toml");
+                *source
+            }
+            other => panic!("not an error in c.toml: {other}"),
+        };
+        let t = |kind: &str, rest: &str| format!("[[term]]\nkind = \"{kind}\"\n{rest}\n");
+        let e = inner(file("term = []\n"));
+        assert!(matches!(e, CriterionError::NoTerms { .. }), "{e}");
+        let e = inner(file(&t("metabolic", "weight = -1.0")));
+        assert_eq!(
+            e.to_string(),
+            "term[0].weight must be a finite non-negative number (got -1)"
+        );
+        let e = inner(file(
+            &(t("metabolic", "weight = 1.0") + &t("nope", "weight = 1.0")),
+        ));
+        assert!(
+            matches!(&e, CriterionError::UnknownKind { field, .. } if field == "term[1].kind"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("activation, stress"), "{e}");
+        let e = inner(file(&t("stress", "weight = 1.0")));
+        assert_eq!(
+            e.to_string(),
+            "term[0].exponent is required for kind \"stress\""
+        );
+        let e = inner(file(&t("activation", "weight = 1.0\nexponent = 0.5")));
+        assert_eq!(e.to_string(), "term[0].exponent must be ≥ 1 (got 0.5)");
+        let e = inner(file(&t(
+            "passive_moments",
+            "weight = 1.0\nreference_moment = 0.0",
+        )));
+        assert_eq!(
+            e.to_string(),
+            "term[0].reference_moment must be positive (got 0)"
+        );
+        // Tracking terms are checked when built with the reference data.
+        let tracking = |channels: Option<Vec<String>>| CriterionConfig {
+            format_version: 1,
+            name: "x".into(),
+            hessian: None,
+            terms: vec![TermConfig {
+                channels,
+                ..term("tracking", 1.0, None)
+            }],
+        };
+        let build_err = |c: CriterionConfig, reference: Option<ChannelLookup<'_>>| {
+            c.build(reference).err().expect("the criterion is refused")
+        };
+        let e = build_err(tracking(None), None);
+        assert!(matches!(e, CriterionError::MissingChannels { .. }), "{e}");
+        let e = build_err(tracking(Some(vec![])), None);
+        assert!(matches!(e, CriterionError::NoChannels { .. }), "{e}");
+        let e = build_err(tracking(Some(vec!["crank_torque".into()])), None);
+        assert!(matches!(e, CriterionError::NoReference), "{e}");
+        let lookup = |name: &str| -> Result<(TrackedQuantity, Arc<dyn PeriodicReference>), _> {
+            Err(ChannelError::Unknown { name: name.into() })
+        };
+        let e = build_err(tracking(Some(vec!["torque".into()])), Some(&lookup));
+        assert!(
+            e.to_string().starts_with(
+                "term[0].channels: unknown tracking channel \"torque\" (pedal_force_x"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn preset_refusals_name_the_option() {
+        let e = CriterionConfig::preset("ENERGY", Some(3.0)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--exponent applies to STRESS and ACT only (criterion ENERGY)"
+        );
+        let e = CriterionConfig::preset("ACT", Some(0.5)).unwrap_err();
+        assert_eq!(e.to_string(), "exponent must be ≥ 1 (got 0.5)");
+        let e = CriterionConfig::preset("NOPE", None).unwrap_err();
+        assert!(matches!(e, CriterionError::UnknownPreset { .. }), "{e}");
+        assert!(e.to_string().contains("TRACKING, STRESS"), "{e}");
+        let e = CriterionConfig::load(std::path::Path::new("/nonexistent/c.toml")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("cannot read criterion file /nonexistent/c.toml: "),
+            "{e}"
+        );
     }
 }

@@ -13,10 +13,12 @@ pub mod builtin;
 pub mod channels;
 pub mod check;
 pub mod config;
+pub mod error;
 pub mod registry;
 
 pub use channels::{CurveReference, tracked_channel};
 pub use config::{CriterionConfig, HessianChoice, TermConfig};
+pub use error::{ChannelError, CriterionError};
 
 // The point model the terms are written against (its own module, below criteria and ocp).
 pub use crate::point::{PointLayout, PointState};

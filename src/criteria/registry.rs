@@ -8,6 +8,7 @@
 //! its term: adding a built-in term is one entry in that file (plus its test).
 
 use super::config::ChannelLookup;
+use super::error::CriterionError;
 use super::{Criterion, TermConfig};
 
 /// What a term constructor receives.
@@ -40,7 +41,7 @@ pub struct TermKind {
     /// Takes `channels` (required) and needs reference data.
     pub channels: bool,
     /// Builds the term from its configuration.
-    pub build: fn(&BuildContext) -> Result<Box<dyn Criterion>, String>,
+    pub build: fn(&BuildContext) -> Result<Box<dyn Criterion>, CriterionError>,
 }
 
 /// Every registered kind, in documentation order.
@@ -97,15 +98,12 @@ pub fn help() -> String {
 }
 
 /// Build one configured term: reject fields its kind does not take, then construct it.
-pub fn build(ctx: &BuildContext) -> Result<Box<dyn Criterion>, String> {
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError> {
     let t = ctx.config;
-    let kind = find(&t.kind).ok_or_else(|| {
-        format!(
-            "{} {:?} is not a built-in term ({})",
-            ctx.field("kind"),
-            t.kind,
-            names()
-        )
+    let kind = find(&t.kind).ok_or_else(|| CriterionError::UnknownKind {
+        field: ctx.field("kind"),
+        kind: t.kind.clone(),
+        known: names(),
     })?;
     type Takes = fn(&TermKind) -> bool;
     let optional: [(&str, bool, Takes); 3] = [
@@ -117,17 +115,15 @@ pub fn build(ctx: &BuildContext) -> Result<Box<dyn Criterion>, String> {
     ];
     for (field, set, takes) in optional {
         if set && !takes(kind) {
-            let takers: Vec<&str> = kinds()
-                .iter()
-                .filter(|k| takes(k))
-                .map(|k| k.name)
-                .collect();
-            return Err(format!(
-                "{} is set, but kind {:?} does not take it (only {} do)",
-                ctx.field(field),
-                t.kind,
-                takers.join(", ")
-            ));
+            return Err(CriterionError::FieldNotTaken {
+                field: ctx.field(field),
+                kind: t.kind.clone(),
+                takers: kinds()
+                    .iter()
+                    .filter(|k| takes(k))
+                    .map(|k| k.name.to_string())
+                    .collect(),
+            });
         }
     }
     (kind.build)(ctx)

@@ -92,9 +92,9 @@ pub fn criterion_from_arg(arg: &str, exponent: Option<f64>) -> Result<CriterionC
                     .into(),
             );
         }
-        CriterionConfig::load(p)
+        Ok(CriterionConfig::load(p)?)
     } else {
-        CriterionConfig::preset(arg, exponent)
+        Ok(CriterionConfig::preset(arg, exponent)?)
     }
 }
 
