@@ -1,5 +1,11 @@
 //! Error types at module boundaries. Solver outcomes (not converged, infeasible) are *not*
 //! errors: they are statuses inside successful results.
+//!
+//! Each layer has its own error enum beside its code ([`ModelError`] here, and e.g.
+//! `io::IoError`, `io::result_dir::ResultDirError`, `criteria::CriterionError`,
+//! `solve::SolveError`, `transcription::TranscriptionError`); its `Display` is the message
+//! the command line prints. The commands (`crate::commands`) return `Result<i32, String>`:
+//! the conversions below let `?` turn a typed error into its message.
 
 use thiserror::Error;
 
@@ -50,6 +56,27 @@ impl ModelError {
         }
     }
 }
+
+/// `?` from a typed error into a function that still returns `Result<_, String>` (the
+/// commands, and the layers not yet given their own error type): the error's message, which
+/// is what the command line prints after `error: `.
+macro_rules! message_of {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for String {
+            fn from(e: $t) -> String {
+                e.to_string()
+            }
+        })*
+    };
+}
+
+message_of!(
+    crate::io::result_dir::ResultDirError,
+    crate::criteria::CriterionError,
+    crate::reference::ReferenceError,
+    crate::reference_moments::ReferenceMomentsError,
+    crate::outputs::OutputError,
+);
 
 /// Errors of the command-level workflows (bad settings, bad files, I/O).
 #[derive(Debug, Error)]

@@ -10,12 +10,29 @@
 //!   angle, with the reference mean ± SD where the data have the channel.
 
 use crate::analysis::{self, Derived, RevolutionSummary};
+use crate::io::IoError;
 use crate::io::csv::{Table, write_csv};
 use crate::io::plot::{Band, Figure, Panel, Series, Style, write_svg};
-use crate::reference::{Channel, ReferenceSet};
+use crate::reference::{Channel, ReferenceError, ReferenceSet};
 use crate::simulate::Sample;
 use crate::system::System;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The errors of writing a revolution's files.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// The directory to write into could not be created.
+    #[error("cannot create {}: {source}", .dir.display())]
+    CreateDir {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A table or figure could not be built or written (names the file, column or figure).
+    #[error(transparent)]
+    Io(#[from] IoError),
+}
 
 /// Format version of `summary.json`.
 pub const SUMMARY_FORMAT_VERSION: u32 = 1;
@@ -25,13 +42,15 @@ pub const REFERENCE_CSV: &str = include_str!("../data/reference/park_caldwell_Tw
 pub const REFERENCE_PATH: &str = "data/reference/park_caldwell_TwoL_pedal_data.csv";
 
 /// Load the reference set: from `path`, or the compiled-in copy of the Park & Caldwell data.
-pub fn load_reference(path: Option<&Path>, crank_length: f64) -> Result<ReferenceSet, String> {
+pub fn load_reference(
+    path: Option<&Path>,
+    crank_length: f64,
+) -> Result<ReferenceSet, ReferenceError> {
     let data = match path {
-        Some(p) => crate::reference::ReferenceData::load(p).map_err(|e| e.to_string())?,
-        None => crate::reference::ReferenceData::from_csv_str(REFERENCE_CSV, REFERENCE_PATH)
-            .map_err(|e| e.to_string())?,
+        Some(p) => crate::reference::ReferenceData::load(p)?,
+        None => crate::reference::ReferenceData::from_csv_str(REFERENCE_CSV, REFERENCE_PATH)?,
     };
-    ReferenceSet::new(data, crank_length).map_err(|e| e.to_string())
+    ReferenceSet::new(data, crank_length)
 }
 
 /// RMSD in SD units of the model against each reference channel it can produce (seed
@@ -188,10 +207,9 @@ pub fn write_figures(
     samples: &[Sample],
     derived: &[Derived],
     reference: Option<&ReferenceSet>,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let x = crank_axis(samples, derived);
     let col = |f: &dyn Fn(&Derived) -> f64| -> Vec<f64> { derived.iter().map(f).collect() };
-    let err = |e: crate::io::IoError| e.to_string();
     // Kinematics.
     let mut fig = Figure::new(format!("{title}: kinematics")).with_columns(2);
     for (j, name) in ["hip flexion", "knee flexion", "ankle dorsiflexion"]
@@ -217,7 +235,7 @@ pub fn write_figures(
         reference_band(reference, "pedal_angle_deg"),
         true,
     ));
-    write_svg(dir.join("kinematics.svg"), &fig).map_err(err)?;
+    write_svg(dir.join("kinematics.svg"), &fig)?;
     // Kinetics.
     let mut fig = Figure::new(format!("{title}: kinetics")).with_columns(2);
     let (xt, yt) = wrapped(&x, &col(&|d| d.crank_torque[0] + d.crank_torque[1]));
@@ -271,7 +289,7 @@ pub fn write_figures(
             true,
         ));
     }
-    write_svg(dir.join("kinetics.svg"), &fig).map_err(err)?;
+    write_svg(dir.join("kinetics.svg"), &fig)?;
     // Muscles (right leg).
     let n = sys.n_muscles();
     let mut fig = Figure::new(format!("{title}: right-leg muscles")).with_columns(3);
@@ -299,7 +317,7 @@ pub fn write_figures(
             .with_series(Series::new("activation", xa, ya).with_colour(0)),
         );
     }
-    write_svg(dir.join("muscles.svg"), &fig).map_err(err)?;
+    write_svg(dir.join("muscles.svg"), &fig)?;
     // Energetics and forces (right leg).
     let mut fig =
         Figure::new(format!("{title}: right-leg muscle forces and energetics")).with_columns(3);
@@ -322,7 +340,7 @@ pub fn write_figures(
             ),
         );
     }
-    write_svg(dir.join("energetics.svg"), &fig).map_err(err)?;
+    write_svg(dir.join("energetics.svg"), &fig)?;
     Ok(())
 }
 
@@ -333,15 +351,15 @@ pub fn write_time_series(
     samples: &[Sample],
     derived: &[Derived],
     comments: &[String],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let mut table = Table::new();
     for c in comments {
-        table.push_comment(c.clone()).map_err(|e| e.to_string())?;
+        table.push_comment(c.clone())?;
     }
     for (name, values) in analysis::time_series(sys, samples, derived) {
-        table.push_column(name, values).map_err(|e| e.to_string())?;
+        table.push_column(name, values)?;
     }
-    write_csv(path, &table).map_err(|e| e.to_string())
+    Ok(write_csv(path, &table)?)
 }
 
 /// Derive, summarise and write one revolution's CSV and figures; returns the summary and the
@@ -353,8 +371,11 @@ pub fn write_revolution(
     samples: &[Sample],
     reference: Option<&ReferenceSet>,
     comments: &[String],
-) -> Result<(RevolutionSummary, Vec<(String, f64)>), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+) -> Result<(RevolutionSummary, Vec<(String, f64)>), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateDir {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let derived: Vec<Derived> = samples.iter().map(|s| analysis::derive(sys, s)).collect();
     let summary = analysis::summarise(sys, samples, &derived);
     let rmsd = reference

@@ -21,9 +21,26 @@
 //! foot profile and kinematics used here), below `commands` (`pedalopt reference`)
 //! and `studies`, which both use it.
 
-use crate::reference::{Channel, ReferenceSet, SampledChannel};
+use crate::reference::{Channel, ReferenceError, ReferenceSet, SampledChannel};
 use crate::skeleton::Leg;
 use crate::system::System;
+
+/// The errors of deriving the reference joint moments.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReferenceMomentsError {
+    /// The reference kinematics could not be built at a data angle
+    /// ([`crate::guess::reference_point`]; the message names the leg and the angle).
+    #[error("{0}")]
+    Kinematics(String),
+    /// The leg cannot reach the pedal with the foot angle shifted by `dphi_deg` (the SD's
+    /// central difference) at crank angle `theta` [rad].
+    #[error("out of reach")]
+    OutOfReach { theta: f64, dphi_deg: f64 },
+    /// The reference data could not be loaded or the derived channels added to them.
+    #[error(transparent)]
+    Reference(#[from] ReferenceError),
+}
 
 /// Joint moments (hip, knee, ankle) of the right leg at its own crank angle `theta` for pedal
 /// forces `f` (foot on pedal) and a pedal-angle offset `dphi_deg` added to the reference.
@@ -34,14 +51,15 @@ fn moments(
     theta: f64,
     f: [f64; 2],
     dphi_deg: f64,
-) -> Result<[f64; 3], String> {
+) -> Result<[f64; 3], ReferenceMomentsError> {
     let gp = crate::guess::reference_point(
         sys,
         reference,
         profile,
         theta / sys.model.task.mean_crank_speed(),
         1.0,
-    )?;
+    )
+    .map_err(ReferenceMomentsError::Kinematics)?;
     let mut q = gp.q;
     let mut v = gp.v;
     let mut a = gp.acc;
@@ -54,7 +72,7 @@ fn moments(
             theta,
             psi3,
         )
-        .ok_or("out of reach")?;
+        .ok_or(ReferenceMomentsError::OutOfReach { theta, dphi_deg })?;
         q[1..4].copy_from_slice(&psi);
         let dv = crate::skeleton::kinematics::dependent_velocities(
             &sys.skeleton,
@@ -93,7 +111,7 @@ fn moments(
 pub fn derived_joint_moments(
     sys: &System,
     reference: &ReferenceSet,
-) -> Result<Vec<SampledChannel>, String> {
+) -> Result<Vec<SampledChannel>, ReferenceMomentsError> {
     let fx = reference.channel(Channel::PedalForceX);
     let fy = reference.channel(Channel::PedalForceY);
     let pa = reference.channel(Channel::PedalAngle);
@@ -144,10 +162,10 @@ pub fn derived_joint_moments(
 }
 
 /// The reference set with the derived joint moments added.
-pub fn reference_with_moments(sys: &System) -> Result<ReferenceSet, String> {
+pub fn reference_with_moments(sys: &System) -> Result<ReferenceSet, ReferenceMomentsError> {
     let mut r = crate::outputs::load_reference(None, sys.model.crank_length)?;
     for c in derived_joint_moments(sys, &r)? {
-        r.add_sampled(c).map_err(|e| e.to_string())?;
+        r.add_sampled(c)?;
     }
     Ok(r)
 }

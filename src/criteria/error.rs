@@ -113,10 +113,3 @@ pub enum CriterionError {
         source: ChannelError,
     },
 }
-
-/// The command layer reports errors as text (see `crate::commands`).
-impl From<CriterionError> for String {
-    fn from(e: CriterionError) -> String {
-        e.to_string()
-    }
-}

@@ -180,13 +180,6 @@ pub enum ResultDirError {
     },
 }
 
-/// The command layer reports errors as text (see `crate::commands`).
-impl From<ResultDirError> for String {
-    fn from(e: ResultDirError) -> String {
-        e.to_string()
-    }
-}
-
 /// FNV-1a 64 of `bytes`, as `fnv1a64:<16 hex digits>`.
 pub fn hash_bytes(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
