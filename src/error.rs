@@ -77,26 +77,3 @@ message_of!(
     crate::reference_moments::ReferenceMomentsError,
     crate::outputs::OutputError,
 );
-
-/// Errors of the command-level workflows (bad settings, bad files, I/O).
-#[derive(Debug, Error)]
-#[non_exhaustive]
-pub enum Error {
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    #[error("{0}")]
-    Input(String),
-    #[error("I/O error on {path}: {message}")]
-    Io { path: String, message: String },
-    #[error("simulation failed: {0}")]
-    Simulation(String),
-}
-
-impl Error {
-    pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
-        Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        }
-    }
-}
