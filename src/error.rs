@@ -76,4 +76,5 @@ message_of!(
     crate::reference::ReferenceError,
     crate::reference_moments::ReferenceMomentsError,
     crate::outputs::OutputError,
+    crate::solve::SolveError,
 );

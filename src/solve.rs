@@ -1,15 +1,63 @@
 //! The collocation workflow: build the pedaling DAE for a criterion, transcribe it, make the
 //! initial guess, run Ipopt and turn the result into [`Sample`]s for analysis.
 
-use crate::criteria::CriterionConfig;
-use crate::nlp::CollocationNlp;
+use crate::criteria::{CriterionConfig, CriterionError};
+use crate::nlp::{CollocationNlp, NlpError};
 use crate::ocp::PedalingDae;
 use crate::point::PointLayout;
 use crate::reference::ReferenceSet;
 use crate::simulate::Sample;
-use crate::solver::{IpoptSettings, IterationInfo, SolveReport};
+use crate::solver::{IpoptSettings, IterationInfo, SolveReport, SolverError};
 use crate::system::System;
-use crate::transcription::{Boundary, Scheme, Transcription};
+use crate::transcription::{Boundary, Scheme, Transcription, TranscriptionError};
+
+/// Invalid input to a collocation solve: the criterion, the mesh, the mesh sequence, the
+/// initial guess or the solver settings. A solve that runs and does not converge is not an
+/// error (its status is in the [`SolveReport`]).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// The criterion does not build (names the term's field).
+    #[error(transparent)]
+    Criterion(#[from] CriterionError),
+    /// Explicit criterion terms ([`build_nlp_with_terms`]) that are empty.
+    #[error("the criterion has no terms")]
+    NoTerms,
+    /// The mesh does not fit the problem.
+    #[error(transparent)]
+    Transcription(#[from] TranscriptionError),
+    /// The default guess could not be made (`crate::guess`; the message says where).
+    #[error("{0}")]
+    DefaultGuess(String),
+    /// Guess points of another length than the problem's point vectors.
+    #[error("guess points must have {expected} variables each")]
+    GuessPointLength { expected: usize },
+    /// A guess on the target mesh with another number of points.
+    #[error("the guess has {got} points; a {scheme} mesh of {intervals} intervals has {expected}")]
+    GuessPointCount {
+        got: usize,
+        scheme: &'static str,
+        intervals: usize,
+        expected: usize,
+    },
+    /// A guess on another mesh that cannot be resampled (`crate::transcription::resample`).
+    #[error("{0}")]
+    Resample(String),
+    /// The initial point does not fit the NLP.
+    #[error(transparent)]
+    Nlp(#[from] NlpError),
+    /// Ipopt refused the settings or the problem before solving.
+    #[error("solver input error: {0}")]
+    Solver(#[source] SolverError),
+    /// A mesh sequence that does not increase strictly from 2 intervals up to below the target.
+    #[error(
+        "mesh sequence {sequence:?}: the stages must increase strictly from at least 2 intervals and stay below the final {intervals}"
+    )]
+    MeshSequence {
+        sequence: Vec<usize>,
+        intervals: usize,
+    },
+}
 
 /// The tracked-channel lookup lives in `criteria` (shooting uses it too); re-exported here
 /// for existing callers.
@@ -206,7 +254,7 @@ pub fn build_nlp(
         CollocationNlp<PedalingDae>,
         Option<crate::guess::GuessReport>,
     ),
-    String,
+    SolveError,
 > {
     let lookup = |name: &str| tracked_channel(reference, name);
     let terms = settings.criterion.build(Some(&lookup))?;
@@ -225,10 +273,10 @@ pub fn build_nlp_with_terms(
         CollocationNlp<PedalingDae>,
         Option<crate::guess::GuessReport>,
     ),
-    String,
+    SolveError,
 > {
     if terms.is_empty() {
-        return Err("the criterion has no terms".into());
+        return Err(SolveError::NoTerms);
     }
     let dae = PedalingDae::new(sys.clone(), terms);
     let layout = dae.layout;
@@ -240,20 +288,19 @@ pub fn build_nlp_with_terms(
         state_offsets: offsets,
         anchors: vec![(layout.q, 0.0)],
     };
-    let t = Transcription::new(dae, settings.scheme, boundary, settings.intervals, period)
-        .map_err(|e| e.to_string())?;
+    let t = Transcription::new(dae, settings.scheme, boundary, settings.intervals, period)?;
     let times = t.point_times();
     let (points, greport) = match &settings.guess {
         GuessSource::Default => {
-            let (p, r) = crate::guess::default_guess(sys, reference, &times, period)?;
+            let (p, r) = crate::guess::default_guess(sys, reference, &times, period)
+                .map_err(SolveError::DefaultGuess)?;
             (p, Some(r))
         }
         GuessSource::Points { times: gt, values } => {
             if values.iter().any(|v| v.len() != layout.n_vars) {
-                return Err(format!(
-                    "guess points must have {} variables each",
-                    layout.n_vars
-                ));
+                return Err(SolveError::GuessPointLength {
+                    expected: layout.n_vars,
+                });
             }
             (
                 times
@@ -265,20 +312,18 @@ pub fn build_nlp_with_terms(
         }
         GuessSource::Mesh(g) => {
             if g.points.iter().any(|v| v.len() != layout.n_vars) {
-                return Err(format!(
-                    "guess points must have {} variables each",
-                    layout.n_vars
-                ));
+                return Err(SolveError::GuessPointLength {
+                    expected: layout.n_vars,
+                });
             }
             if g.is_mesh_of(settings) {
                 if g.points.len() != t.n_points {
-                    return Err(format!(
-                        "the guess has {} points; a {} mesh of {} intervals has {}",
-                        g.points.len(),
-                        settings.scheme.name(),
-                        settings.intervals,
-                        t.n_points
-                    ));
+                    return Err(SolveError::GuessPointCount {
+                        got: g.points.len(),
+                        scheme: settings.scheme.name(),
+                        intervals: settings.intervals,
+                        expected: t.n_points,
+                    });
                 }
                 (g.points.clone(), None)
             } else {
@@ -293,7 +338,11 @@ pub fn build_nlp_with_terms(
                     state_offsets: Some(&offsets),
                     points: &g.points,
                 };
-                (crate::transcription::resample(&t.dae, &from, &times)?, None)
+                (
+                    crate::transcription::resample(&t.dae, &from, &times)
+                        .map_err(SolveError::Resample)?,
+                    None,
+                )
             }
         }
     };
@@ -307,7 +356,7 @@ pub fn build_nlp_with_terms(
     }
     // No objective scaling: the presets' weights already make the criterion O(0.01–1) at a
     // solution (`CollocationNlp::objective_scale` stays 1).
-    let nlp = CollocationNlp::new(t, x0).map_err(|e| e.to_string())?;
+    let nlp = CollocationNlp::new(t, x0)?;
     Ok((nlp, greport))
 }
 
@@ -356,7 +405,7 @@ pub fn solve(
     settings: &SolveSettings,
     reference: &ReferenceSet,
     mut progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
-) -> Result<SolveOutcome, String> {
+) -> Result<SolveOutcome, SolveError> {
     check_mesh_sequence(&settings.mesh_sequence, settings.intervals)?;
     let start = std::time::Instant::now();
     let mut stages = Vec::new();
@@ -411,14 +460,14 @@ pub fn solve(
 
 /// A mesh sequence must increase strictly, start at 2 or more intervals and stay below the
 /// target mesh.
-pub fn check_mesh_sequence(sequence: &[usize], intervals: usize) -> Result<(), String> {
+pub fn check_mesh_sequence(sequence: &[usize], intervals: usize) -> Result<(), SolveError> {
     let mut previous = 1;
     for &n in sequence {
         if n <= previous || n >= intervals {
-            return Err(format!(
-                "mesh sequence {sequence:?}: the stages must increase strictly from at least 2 \
-                 intervals and stay below the final {intervals}"
-            ));
+            return Err(SolveError::MeshSequence {
+                sequence: sequence.to_vec(),
+                intervals,
+            });
         }
         previous = n;
     }
@@ -464,7 +513,7 @@ fn solve_one_mesh(
     settings: &SolveSettings,
     reference: &ReferenceSet,
     mut progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
-) -> Result<SolveOutcome, String> {
+) -> Result<SolveOutcome, SolveError> {
     let lookup = |name: &str| tracked_channel(reference, name);
     let high = settings.criterion.terms.iter().any(|t| {
         crate::criteria::registry::is_power_term(&t.kind)
@@ -546,7 +595,7 @@ pub fn solve_with_terms(
     settings: &SolveSettings,
     reference: &ReferenceSet,
     progress: Option<&mut dyn FnMut(&IterationInfo) -> bool>,
-) -> Result<SolveOutcome, String> {
+) -> Result<SolveOutcome, SolveError> {
     let start = std::time::Instant::now();
     let (mut nlp, guess_report) = build_nlp_with_terms(sys, terms, settings, reference)?;
     let setup_seconds = start.elapsed().as_secs_f64();
@@ -567,7 +616,7 @@ pub fn solve_with_terms(
         ipopt = warm_barrier(ipopt, multipliers.is_some());
     }
     let report = crate::solver::solve_from(&mut nlp, &ipopt, progress, multipliers.as_ref())
-        .map_err(|e| format!("solver input error: {e}"))?;
+        .map_err(SolveError::Solver)?;
     let x = report.x.clone();
     let times = nlp.transcription.point_times();
     let layout = nlp.transcription.dae.layout;
@@ -635,5 +684,68 @@ mod tests {
         assert!((first.terms[3].weight - 0.25 * 0.3f64.powi(3)).abs() <= 1e-15);
         // Other terms (the passive-moment penalty) are unchanged.
         assert_eq!(first.terms[1], c.terms[1]);
+    }
+
+    /// The guards of the library entry points that the command line's own checks of a guess
+    /// file never leave to them: empty explicit terms, guess points of the wrong length, a
+    /// same-mesh guess with the wrong number of points.
+    #[test]
+    fn bad_terms_and_guesses_are_refused_before_any_work() {
+        let sys =
+            crate::commands::load_system(&crate::paths::crate_root().join("models/standard.toml"))
+                .unwrap();
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
+        let settings = |guess: GuessSource| SolveSettings {
+            criterion: CriterionConfig::preset("ACT", Some(3.0)).unwrap(),
+            intervals: 3,
+            scheme: Scheme::HermiteSimpson,
+            guess,
+            ipopt: Default::default(),
+            mesh_sequence: Vec::new(),
+        };
+        let e = build_nlp_with_terms(
+            &sys,
+            Vec::new(),
+            &settings(GuessSource::Default),
+            &reference,
+        )
+        .err()
+        .unwrap();
+        assert!(matches!(e, SolveError::NoTerms), "{e}");
+        let short = GuessSource::Points {
+            times: vec![0.0],
+            values: vec![vec![0.0; 3]],
+        };
+        let e = build_nlp(&sys, &settings(short), &reference).err().unwrap();
+        assert!(matches!(e, SolveError::GuessPointLength { .. }), "{e}");
+        let n_vars = PointLayout::new(2 * sys.n_muscles()).n_vars;
+        assert_eq!(
+            e.to_string(),
+            format!("guess points must have {n_vars} variables each")
+        );
+        let few = GuessSource::Mesh(MeshGuess {
+            scheme: Scheme::HermiteSimpson,
+            intervals: 3,
+            points: vec![vec![0.0; n_vars]; 2],
+            multipliers: None,
+            warm: false,
+        });
+        let e = build_nlp(&sys, &settings(few), &reference).err().unwrap();
+        assert!(
+            matches!(
+                e,
+                SolveError::GuessPointCount {
+                    got: 2,
+                    intervals: 3,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with("the guess has 2 points; a hermite-simpson mesh of 3 intervals has "),
+            "{e}"
+        );
     }
 }

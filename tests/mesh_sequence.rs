@@ -4,7 +4,8 @@
 use pedalopt::commands::solve::default_ipopt;
 use pedalopt::criteria::CriterionConfig;
 use pedalopt::solve::{
-    GuessSource, MeshGuess, SolveSettings, check_mesh_sequence, default_mesh_sequence, solve,
+    GuessSource, MeshGuess, SolveError, SolveSettings, check_mesh_sequence, default_mesh_sequence,
+    solve,
 };
 use pedalopt::system::System;
 use pedalopt::transcription::Scheme;
@@ -47,14 +48,18 @@ fn default_sequences_step_down_to_twelve_intervals() {
 fn bad_sequences_are_refused_by_name() {
     for bad in [vec![25, 13], vec![50], vec![60], vec![1, 10], vec![10, 10]] {
         let e = check_mesh_sequence(&bad, 50).unwrap_err();
-        assert!(e.contains("mesh sequence"), "{bad:?}: {e}");
+        assert!(
+            matches!(&e, SolveError::MeshSequence { sequence, intervals: 50 } if *sequence == bad),
+            "{bad:?}: {e}"
+        );
+        assert!(e.to_string().contains("mesh sequence"), "{bad:?}: {e}");
     }
     let sys = system();
     let reference = pedalopt::outputs::load_reference(None, sys.model.crank_length).unwrap();
     let e = solve(&sys, &settings("TRACKING", 10, vec![12]), &reference, None)
         .err()
         .expect("a stage above the final mesh is refused");
-    assert!(e.contains("mesh sequence"), "{e}");
+    assert!(matches!(e, SolveError::MeshSequence { .. }), "{e}");
 }
 
 #[test]
