@@ -4,8 +4,8 @@
 //! Each layer has its own error enum beside its code ([`ModelError`] here, and e.g.
 //! `io::IoError`, `io::result_dir::ResultDirError`, `criteria::CriterionError`,
 //! `solve::SolveError`, `transcription::TranscriptionError`); its `Display` is the message
-//! the command line prints. The commands (`crate::commands`) return `Result<i32, String>`:
-//! the conversions below let `?` turn a typed error into its message.
+//! the command line prints. The commands (`crate::commands`) report their errors as a
+//! `String`: the conversions below let `?` turn a typed error into its message.
 
 use thiserror::Error;
 
@@ -57,9 +57,9 @@ impl ModelError {
     }
 }
 
-/// `?` from a typed error into a function that still returns `Result<_, String>` (the
-/// commands, and the layers not yet given their own error type): the error's message, which
-/// is what the command line prints after `error: `.
+/// `?` from a typed error into a function whose error is still a `String` (the commands, and
+/// the layers not yet given their own error type): the error's message, which is what the
+/// command line prints after `error: `.
 macro_rules! message_of {
     ($($t:ty),* $(,)?) => {
         $(impl From<$t> for String {
