@@ -59,6 +59,12 @@ impl System {
             .collect()
     }
 
+    /// [`System::paths`] into a reused buffer.
+    pub fn paths_into(&self, beta: &[f64; 3], out: &mut Vec<PathValues>) {
+        out.clear();
+        out.extend(self.model.muscles.iter().map(|m| m.path.evaluate(beta)));
+    }
+
     /// Contraction state of muscle `m` (per-leg index).
     #[inline]
     pub fn contraction(

@@ -21,7 +21,8 @@
 //! with its Hessian is [`contractile_force`] (also used by the metabolic criterion).
 
 use super::curves::{
-    ElasticElement, ForceLength, ForceVelocity, LongFibreFactor, QuadraticElastic,
+    ElasticElement, ForceLength, ForceVelocity, ForceVelocityEval, LongFibreFactor,
+    QuadraticElastic,
 };
 use super::pennation::FibreProjection;
 use crate::model::MuscleParams;
@@ -145,10 +146,55 @@ impl VelocityIndependent {
         (self.fse - fibre * self.cos_pen, -dfce_dv * self.cos_pen)
     }
 
+    /// [`VelocityIndependent::residual`] with the force–velocity evaluation it used.
+    #[inline]
+    fn residual_with_curve(&self, v_norm: f64) -> (f64, f64, ForceVelocityEval) {
+        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
+        let fce = self.a * fv.f + self.damp * v_norm;
+        let fibre = fce + self.fpe;
+        let dfce_dv = self.a * fv.df_dv + self.damp;
+        (self.fse - fibre * self.cos_pen, -dfce_dv * self.cos_pen, fv)
+    }
+
+    /// A bracket `(lo, hi)` with r(lo) > 0 > r(hi), searched outward from `v` by doubling
+    /// steps (up to 1e7 on each side).
+    fn bracket_around(&self, v: f64) -> (f64, f64) {
+        let r = |x: f64| self.residual(x).0;
+        let mut lo = v - 1.0;
+        let mut hi = v + 1.0;
+        let mut step = 1.0;
+        while r(lo) <= 0.0 {
+            step *= 2.0;
+            lo = v - step;
+            if step > 1e7 {
+                break;
+            }
+        }
+        step = 1.0;
+        while r(hi) >= 0.0 {
+            step *= 2.0;
+            hi = v + step;
+            if step > 1e7 {
+                break;
+            }
+        }
+        (lo, hi)
+    }
+
     fn evaluate(&self, m: &MuscleParams, v_norm: f64) -> ContractionEval {
+        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
+        self.evaluate_with_curve(m, v_norm, fv)
+    }
+
+    /// The full evaluation at `v_norm`, given the force–velocity evaluation there.
+    fn evaluate_with_curve(
+        &self,
+        m: &MuscleParams,
+        v_norm: f64,
+        fv: ForceVelocityEval,
+    ) -> ContractionEval {
         let fmax = m.max_force;
         let dfse_dl = self.dfse_dlse * (-m.optimal_length * self.d_root);
-        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
         let df_dl = fv.df_dfiso * self.dfiso + fv.df_darel * m.arel * self.dh;
         let a = self.a;
         let fce = a * fv.f + self.damp * v_norm;
@@ -371,11 +417,17 @@ pub fn tendon_force_rate_hessian(
 
 /// Solve the equilibrium for the fibre velocity ṽ given (a, l̃, L_MTU) (forward simulation).
 /// The residual is strictly decreasing in ṽ (the force–velocity curve increases and the
-/// damping adds a positive slope), so the root is unique; a safeguarded Newton iteration
-/// with a bracket finds it to `|r| < 1e-12 F_max`. The safeguard is that of `rtsafe`
-/// (Press et al., *Numerical Recipes*, §9.4): bisect whenever the Newton step leaves the
-/// bracket or would not halve the step before last — without it, Newton cycles on the
-/// S-shaped residual (flat far from the root on both sides) when started far away.
+/// damping adds a positive slope), so the root is unique; it is found to `|r| < 1e-12 F_max`.
+///
+/// Newton's method runs from the guess while its iterates stay on one side of the root (on a
+/// monotone residual each such step moves towards the root and shrinks |r|); in a forward
+/// simulation the guess is the last evaluation's velocity, and two or three steps suffice.
+/// Once an iterate crosses the root, the two iterates bracket it and the iteration continues
+/// with the safeguard of `rtsafe` (Press et al., *Numerical Recipes*, §9.4): bisect whenever
+/// the Newton step leaves the bracket or would not halve the step before last — without it,
+/// Newton cycles on the S-shaped residual (flat far from the root on both sides) when started
+/// far away. If Newton makes no crossing within [`UNBRACKETED_NEWTON_STEPS`] steps, a
+/// bracket is searched for outward from the last iterate by doubling steps.
 pub fn solve_fibre_velocity(
     m: &MuscleParams,
     a: f64,
@@ -383,34 +435,44 @@ pub fn solve_fibre_velocity(
     mtu_length: f64,
     guess: f64,
 ) -> (f64, ContractionEval) {
+    const TOLERANCE: f64 = 1e-12;
     // Only ṽ varies: the velocity-independent parts are evaluated once.
     let fixed = VelocityIndependent::new(m, a, l_norm, mtu_length);
-    let r = |v: f64| fixed.residual(v);
+    let mut v = guess;
+    let mut e = fixed.residual_with_curve(v);
     // Bracket: r(lo) > 0 > r(hi).
-    let mut lo = guess - 1.0;
-    let mut hi = guess + 1.0;
-    let mut step = 1.0;
-    while r(lo).0 <= 0.0 {
-        step *= 2.0;
-        lo = guess - step;
-        if step > 1e7 {
+    let (mut lo, mut hi);
+    let mut newton_steps = 0;
+    loop {
+        if e.0.abs() < TOLERANCE {
+            return (v, fixed.evaluate_with_curve(m, v, e.2));
+        }
+        let next = v - e.0 / e.1;
+        // A step against the sign of r (a slope of the wrong sign: in floating point far out
+        // on the flat ends of the curve) or no crossing in time: search for a bracket.
+        let towards_root = (next > v) == (e.0 > 0.0);
+        if !next.is_finite() || !towards_root || newton_steps == UNBRACKETED_NEWTON_STEPS {
+            (lo, hi) = fixed.bracket_around(v);
             break;
         }
-    }
-    step = 1.0;
-    while r(hi).0 >= 0.0 {
-        step *= 2.0;
-        hi = guess + step;
-        if step > 1e7 {
+        let en = fixed.residual_with_curve(next);
+        newton_steps += 1;
+        if (en.0 > 0.0) != (e.0 > 0.0) && en.0 != 0.0 {
+            (lo, hi) = if e.0 > 0.0 { (v, next) } else { (next, v) };
+            v = next;
+            e = en;
             break;
         }
+        v = next;
+        e = en;
     }
-    let mut v = guess.clamp(lo, hi);
-    let mut e = r(v);
+    // (max/min rather than clamp: a failed bracket search must not panic; the caller checks
+    // the residual of the result.)
+    let mut v = v.max(lo).min(hi);
     let mut step_before_last = hi - lo;
     let mut last_step = step_before_last;
     for _ in 0..200 {
-        if e.0.abs() < 1e-12 {
+        if e.0.abs() < TOLERANCE {
             break;
         }
         if e.0 > 0.0 {
@@ -430,13 +492,17 @@ pub fn solve_fibre_velocity(
         step_before_last = last_step;
         last_step = (next - v).abs();
         v = next;
-        e = r(v);
+        e = fixed.residual_with_curve(v);
         if hi - lo < 1e-14 * (1.0 + v.abs()) {
             break;
         }
     }
-    (v, fixed.evaluate(m, v))
+    (v, fixed.evaluate_with_curve(m, v, e.2))
 }
+
+/// Newton steps [`solve_fibre_velocity`] takes from its guess before it searches for a
+/// bracket (steps that all stay on one side of the root).
+pub const UNBRACKETED_NEWTON_STEPS: usize = 12;
 
 /// Normalised fibre length at which the muscle is in static equilibrium (ṽ = 0) for
 /// activation `a` and MTU length `mtu_length` — used for initial states and isometric

@@ -182,6 +182,54 @@ pub(crate) mod tests {
         }
     }
 
+    /// Guesses far out on the flat ends of the force–velocity curve (where the residual's
+    /// slope can round to the wrong sign), at every activation: the solve never panics and
+    /// finds the root. (An annealing run of Study One met such a guess after a rejected
+    /// integrator step; the first version of the unbracketed Newton phase then built an
+    /// inverted bracket.)
+    #[test]
+    fn fibre_velocity_solution_from_extreme_guesses() {
+        for pennation in [0.0, 0.3] {
+            let m = test_muscle(pennation);
+            let mut st = 17u64;
+            for _ in 0..400 {
+                let a = 0.01 + 0.99 * lcg(&mut st);
+                let l = 0.5 + 1.0 * lcg(&mut st);
+                let lmtu = 0.39 * (1.0 + 0.049 * lcg(&mut st)) + 0.06 * l;
+                let magnitude = 10f64.powf(1.0 + 5.0 * lcg(&mut st));
+                let guess = if lcg(&mut st) < 0.5 {
+                    -magnitude
+                } else {
+                    magnitude
+                };
+                let (v, e) = solve_fibre_velocity(&m, a, l, lmtu, guess);
+                assert!(
+                    v.is_finite() && e.residual.abs() < 1e-10,
+                    "residual {} at v {v} from guess {guess} (a {a}, l {l}, L_MTU {lmtu})",
+                    e.residual
+                );
+            }
+        }
+    }
+
+    /// A state with no equilibrium at all — the fibre length an integrator's trial stage
+    /// produced in a Study One annealing run (l̃ = −122.6, from a guess of −5.3e5 L_opt/s) —
+    /// returns a result whose residual the simulator rejects, and does not panic. (The first
+    /// version of the unbracketed Newton phase took a step of the wrong sign there and built
+    /// an inverted bracket, which `f64::clamp` turned into a panic.)
+    #[test]
+    fn fibre_velocity_without_equilibrium_is_reported_not_a_panic() {
+        for pennation in [0.0, 0.3] {
+            let m = test_muscle(pennation);
+            let (v, e) = solve_fibre_velocity(&m, 0.0328, -122.6, 0.267, -527403.5);
+            assert!(
+                !v.is_finite() || e.residual.abs() > 1e-8 || !e.residual.is_finite(),
+                "a root at v {v} (residual {}) for a negative fibre length",
+                e.residual
+            );
+        }
+    }
+
     #[test]
     fn isometric_length_is_equilibrium() {
         let m = test_muscle(0.0);

@@ -161,6 +161,18 @@ pub struct ForwardModel<'a> {
     layout: StateLayout,
     /// Last fibre velocities (warm starts for the equilibrium solves).
     last_fibre_velocity: Vec<f64>,
+    /// Buffers reused by every evaluation.
+    scratch: Scratch,
+}
+
+/// Per-evaluation buffers of a [`ForwardModel`].
+struct Scratch {
+    /// Excitations and fibre velocities per global muscle.
+    excitation: Vec<f64>,
+    fibre_velocity: Vec<f64>,
+    /// One leg's paths and tendon forces (per-leg order).
+    paths: Vec<crate::model::PathValues>,
+    forces: Vec<f64>,
 }
 
 impl<'a> ForwardModel<'a> {
@@ -172,6 +184,12 @@ impl<'a> ForwardModel<'a> {
             options,
             layout: StateLayout { n_muscles_total: n },
             last_fibre_velocity: vec![0.0; n],
+            scratch: Scratch {
+                excitation: vec![0.0; n],
+                fibre_velocity: vec![0.0; n],
+                paths: Vec::with_capacity(n / 2),
+                forces: vec![0.0; n / 2],
+            },
         }
     }
 
@@ -186,6 +204,42 @@ impl<'a> ForwardModel<'a> {
         x: &[f64],
         dx: Option<&mut [f64]>,
     ) -> Result<Sample, String> {
+        let (q, v, acc, lambda) = self.compute(t, x)?;
+        if let Some(dx) = dx {
+            self.write_derivative(x, &acc, dx);
+        }
+        let nt = 2 * self.system.n_muscles();
+        Ok(Sample {
+            time: t,
+            q,
+            v,
+            acc,
+            lambda,
+            excitation: self.scratch.excitation.clone(),
+            activation: x[6..6 + nt].to_vec(),
+            fibre_length: x[6 + nt..6 + 2 * nt].to_vec(),
+            fibre_velocity: self.scratch.fibre_velocity.clone(),
+        })
+    }
+
+    /// The right-hand side `dx = f(t, x)` of the ODE alone: the same arithmetic as
+    /// [`ForwardModel::evaluate`] without building a [`Sample`] (the integrator's inner loop
+    /// allocates nothing).
+    pub fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        let (_, _, acc, _) = self.compute(t, x)?;
+        self.write_derivative(x, &acc, dx);
+        Ok(())
+    }
+
+    /// Everything [`ForwardModel::evaluate`] and [`ForwardModel::derivative`] share: the full
+    /// coordinates and velocities, the excitations and fibre velocities (left in the scratch
+    /// buffers), the accelerations and the pedal reactions.
+    #[allow(clippy::type_complexity)]
+    fn compute(
+        &mut self,
+        t: f64,
+        x: &[f64],
+    ) -> Result<([f64; NQ], [f64; NQ], [f64; NQ], [f64; NC]), String> {
         let sys = self.system;
         let sk = &sys.skeleton;
         let n = sys.n_muscles();
@@ -205,17 +259,17 @@ impl<'a> ForwardModel<'a> {
             v[i + 1] = dv[1];
             v[i + 2] = x[4 + l];
         }
-        let mut u = vec![0.0; nt];
-        self.excitation.evaluate(t, &mut u);
+        let scratch = &mut self.scratch;
+        self.excitation.evaluate(t, &mut scratch.excitation);
         let act = &x[6..6 + nt];
         let lce = &x[6 + nt..6 + 2 * nt];
-        let mut vce = vec![0.0; nt];
+        scratch.fibre_velocity.iter_mut().for_each(|w| *w = 0.0);
         let mut tau = [[0.0; 3]; 2];
         for leg in Leg::BOTH {
             let l = leg as usize;
             let beta = sk.joint_angles(&leg_angles(&q, leg));
-            let paths = sys.paths(&beta);
-            let mut forces = vec![0.0; n];
+            sys.paths_into(&beta, &mut scratch.paths);
+            scratch.forces.iter_mut().for_each(|f| *f = 0.0);
             if self.options.muscles {
                 for m in 0..n {
                     let id = sys.muscle_id(leg, m);
@@ -223,7 +277,7 @@ impl<'a> ForwardModel<'a> {
                         &sys.model.muscles[m],
                         act[id],
                         lce[id],
-                        paths[m].length,
+                        scratch.paths[m].length,
                         self.last_fibre_velocity[id],
                     );
                     if !vel.is_finite() || eval.residual.abs() > 1e-8 {
@@ -234,12 +288,17 @@ impl<'a> ForwardModel<'a> {
                         ));
                     }
                     self.last_fibre_velocity[id] = vel;
-                    vce[id] = vel;
-                    forces[m] = eval.tendon_force;
+                    scratch.fibre_velocity[id] = vel;
+                    scratch.forces[m] = eval.tendon_force;
                 }
             }
             tau[l] = sys
-                .joint_moments(&beta, &paths, &forces, self.options.passive_moments)
+                .joint_moments(
+                    &beta,
+                    &scratch.paths,
+                    &scratch.forces,
+                    self.options.passive_moments,
+                )
                 .net;
             if let Some(springs) = self.options.joint_springs {
                 for j in 0..3 {
@@ -261,34 +320,41 @@ impl<'a> ForwardModel<'a> {
         };
         let (acc, lambda) =
             forward_dynamics(&sk_eff, &load, &q, &v, &tau).ok_or("singular equations of motion")?;
-        if let Some(dx) = dx {
-            dx[0] = x[3];
-            dx[1] = x[4];
-            dx[2] = x[5];
-            dx[3] = acc[0];
-            dx[4] = acc[Leg::Right.first_coordinate() + 2];
-            dx[5] = acc[Leg::Left.first_coordinate() + 2];
-            for id in 0..nt {
-                let mp = &sys.model.muscles[id % n];
-                dx[6 + id] = if self.options.muscles {
-                    activation_rate(u[id], act[id], mp.activation_time, mp.deactivation_time).0
-                } else {
-                    0.0
-                };
-                dx[6 + nt + id] = if self.options.muscles { vce[id] } else { 0.0 };
-            }
+        Ok((q, v, acc, lambda))
+    }
+
+    /// `dx` from the computed accelerations and the excitations and fibre velocities in the
+    /// scratch buffers.
+    fn write_derivative(&self, x: &[f64], acc: &[f64; NQ], dx: &mut [f64]) {
+        let sys = self.system;
+        let n = sys.n_muscles();
+        let nt = 2 * n;
+        let act = &x[6..6 + nt];
+        dx[0] = x[3];
+        dx[1] = x[4];
+        dx[2] = x[5];
+        dx[3] = acc[0];
+        dx[4] = acc[Leg::Right.first_coordinate() + 2];
+        dx[5] = acc[Leg::Left.first_coordinate() + 2];
+        for id in 0..nt {
+            let mp = &sys.model.muscles[id % n];
+            dx[6 + id] = if self.options.muscles {
+                activation_rate(
+                    self.scratch.excitation[id],
+                    act[id],
+                    mp.activation_time,
+                    mp.deactivation_time,
+                )
+                .0
+            } else {
+                0.0
+            };
+            dx[6 + nt + id] = if self.options.muscles {
+                self.scratch.fibre_velocity[id]
+            } else {
+                0.0
+            };
         }
-        Ok(Sample {
-            time: t,
-            q,
-            v,
-            acc,
-            lambda,
-            excitation: u,
-            activation: act.to_vec(),
-            fibre_length: lce.to_vec(),
-            fibre_velocity: vce,
-        })
     }
 
     /// Default start state: crank at TDC at the task's mean speed, feet at the given angles
@@ -374,8 +440,7 @@ pub fn simulate(
         let mut stops = excitation.breakpoints(t, t_out);
         stops.push(t_out);
         for &ts in &stops {
-            let mut rhs =
-                |tt: f64, y: &[f64], dy: &mut [f64]| fm.evaluate(tt, y, Some(dy)).map(|_| ());
+            let mut rhs = |tt: f64, y: &[f64], dy: &mut [f64]| fm.derivative(tt, y, dy);
             let s = integ
                 .integrate(&mut rhs, t, ts, &mut x)
                 .map_err(SimulationError::Integration)?;
