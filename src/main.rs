@@ -35,6 +35,9 @@ enum Command {
     CheckDerivatives(commands::check_derivatives::CheckDerivativesArgs),
     /// Study One or Study Two of the seed, end to end, with a Markdown + SVG report.
     Study(commands::study::StudyArgs),
+    /// One collocation solve of a study in its own process (run by `study --jobs`).
+    #[command(hide = true)]
+    StudyWorker(commands::study::StudyWorkerArgs),
     /// Build the tracking reference (raw + derived channels incl. joint moments by inverse dynamics).
     Reference(commands::reference::ReferenceArgs),
     /// Re-simulate a solution's excitations with the forward simulator and report the drift.
@@ -95,6 +98,7 @@ fn main() {
         Command::Solve(args) => commands::solve::run(&args),
         Command::CheckDerivatives(args) => commands::check_derivatives::run(&args),
         Command::Study(args) => commands::study::run(&args),
+        Command::StudyWorker(args) => commands::study::run_worker(&args),
         Command::Reference(args) => commands::reference::run(&args),
         Command::Verify(args) => commands::verify::run(&args),
         Command::SplitModel(args) => commands::split_model::run(&args),

@@ -161,7 +161,7 @@ pub fn default_mesh_sequence(intervals: usize) -> Vec<usize> {
 pub const MIN_SEQUENCE_INTERVALS: usize = 12;
 
 /// One stage of a mesh sequence (or the only stage of a cold solve).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct MeshStage {
     pub intervals: usize,
     pub status: String,
@@ -580,7 +580,7 @@ pub fn continuation_criterion(
 }
 
 /// The first stage of an exponent homotopy.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Continuation {
     pub exponent: f64,
     pub iterations: usize,

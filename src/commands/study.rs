@@ -1,6 +1,7 @@
 //! `pedalopt study one|two`: Study One or Study Two of the seed (`crate::studies`), with the
 //! shipped model files as defaults.
 
+use crate::studies::report::Workers;
 use crate::studies::{study_one, study_two};
 use std::path::PathBuf;
 
@@ -29,9 +30,63 @@ pub struct StudyArgs {
     /// Replace an existing study directory --out.
     #[arg(long)]
     pub force: bool,
+    /// Collocation solves at once, each in its own worker process (default: the number of
+    /// cores; 1 solves them one after the other in this process). The results are the same
+    /// either way.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+/// `pedalopt study-worker` (hidden): one collocation solve of a study, run by the study in a
+/// process of its own (`studies::report::run_jobs`).
+#[derive(clap::Args, Debug)]
+pub struct StudyWorkerArgs {
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Preset criterion name.
+    #[arg(long)]
+    pub criterion: String,
+    #[arg(long)]
+    pub exponent: Option<f64>,
+    #[arg(long)]
+    pub nodes: usize,
+    /// Result directory (inside the study's temporary directory).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
+    crate::studies::report::solve_job(&crate::studies::report::SolveJob {
+        label: args.criterion.clone(),
+        model: args.model.clone(),
+        criterion: args.criterion.clone(),
+        exponent: args.exponent,
+        intervals: args.nodes,
+        dir: args.out.clone(),
+    })?;
+    Ok(0)
+}
+
+/// The worker set-up of `--jobs`: worker processes of this executable, or serial.
+fn workers(jobs: Option<usize>) -> Result<Workers, String> {
+    let jobs = match jobs {
+        Some(0) => return Err("--jobs must be at least 1".into()),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if jobs == 1 {
+        return Ok(Workers::serial());
+    }
+    let program = std::env::current_exe()
+        .map_err(|e| format!("--jobs {jobs}: cannot locate the pedalopt executable: {e}"))?;
+    Ok(Workers {
+        program: Some(program),
+        jobs,
+    })
 }
 
 pub fn run(args: &StudyArgs) -> Result<i32, String> {
+    let workers = workers(args.jobs)?;
     match args.which.as_str() {
         "one" => {
             let model = match &args.model {
@@ -45,6 +100,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 anneal_evaluations: args.anneal_evaluations,
                 seed: args.seed,
                 force: args.force,
+                workers,
             })
         }
         "two" => {
@@ -60,6 +116,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 out: args.out.clone(),
                 nodes: args.nodes,
                 force: args.force,
+                workers,
             })
         }
         other => Err(format!("unknown study {other:?} (one or two)")),

@@ -27,7 +27,9 @@
 //! # Threads
 //!
 //! MUMPS is not thread-safe, and Ipopt 3.11 does not guard it (a mutex was only added in Ipopt
-//! 3.14). So solves in one process run one after another behind a global lock. Calling `solve`
+//! 3.14). So solves in one process run one after another behind a global lock; independent
+//! solves run in parallel in separate processes (`pedalopt study --jobs`,
+//! `crate::studies::report::run_jobs`). Calling `solve`
 //! from inside a callback of a running solve returns [`SolverError::NestedSolve`] instead of
 //! deadlocking.
 

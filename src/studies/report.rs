@@ -4,11 +4,9 @@
 use crate::commands::solve::{SolveSummary, default_ipopt, write_outputs};
 use crate::criteria::CriterionConfig;
 use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
-use crate::reference::ReferenceSet;
 use crate::solve::{GuessSource, SolveSettings};
-use crate::system::System;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One finished solve of a study.
 pub struct StudyRun {
@@ -20,42 +18,176 @@ pub struct StudyRun {
     pub out_dir: std::path::PathBuf,
 }
 
-/// Solve one criterion on one model and write its outputs into `dir`.
-pub fn run_solve(
-    sys: &System,
-    model_path: &Path,
-    criterion: CriterionConfig,
-    intervals: usize,
-    reference: &ReferenceSet,
-    dir: &Path,
-    label: &str,
-) -> Result<StudyRun, String> {
+/// One collocation solve of a study: a preset criterion on a model, written into `dir`.
+#[derive(Debug, Clone)]
+pub struct SolveJob {
+    pub label: String,
+    pub model: PathBuf,
+    /// Preset name and exponent (`CriterionConfig::preset`).
+    pub criterion: String,
+    pub exponent: Option<f64>,
+    pub intervals: usize,
+    pub dir: PathBuf,
+}
+
+/// How a study runs its independent solves.
+#[derive(Debug, Clone, Default)]
+pub struct Workers {
+    /// The pedalopt executable that runs one solve per process (`pedalopt study-worker`);
+    /// `None` solves in this process, one after the other.
+    pub program: Option<PathBuf>,
+    /// Processes at once (≥ 1).
+    pub jobs: usize,
+}
+
+impl Workers {
+    /// Solves in this process, one after the other.
+    pub fn serial() -> Workers {
+        Workers {
+            program: None,
+            jobs: 1,
+        }
+    }
+}
+
+/// Solve `job` in this process and write its outputs (what `pedalopt study-worker` runs).
+pub fn solve_job(job: &SolveJob) -> Result<(), String> {
+    let sys = crate::commands::load_system(&job.model)?;
+    let reference = crate::reference_moments::reference_with_moments(&sys)?;
     let settings = SolveSettings {
-        criterion,
-        intervals,
+        criterion: CriterionConfig::preset(&job.criterion, job.exponent)?,
+        intervals: job.intervals,
         scheme: crate::transcription::Scheme::HermiteSimpson,
         guess: GuessSource::Default,
         ipopt: default_ipopt(crate::commands::solve::DEFAULT_TOL, 3000),
-        mesh_sequence: crate::solve::default_mesh_sequence(intervals),
+        mesh_sequence: crate::solve::default_mesh_sequence(job.intervals),
     };
-    let outcome = crate::solve::solve(sys, &settings, reference, None)?;
-    let summary = write_outputs(
-        dir,
-        sys,
-        model_path,
+    let outcome = crate::solve::solve(&sys, &settings, &reference, None)?;
+    write_outputs(
+        &job.dir,
+        &sys,
+        &job.model,
         &settings,
         &outcome,
-        reference,
+        &reference,
         "collocation",
     )?;
-    let n = sys.n_muscles();
-    let crank_deg = outcome
-        .samples
+    Ok(())
+}
+
+/// Run every job — in worker processes when `workers.program` is set, at most `workers.jobs`
+/// at once — and read the results back in the jobs' order. Each solve is deterministic and
+/// independent of the process it runs in (`crate::solver::process`), and the report reads
+/// every run from its files either way, so a parallel study writes the same solutions and
+/// reports as a serial one (`tests/study_parallel.rs`).
+pub fn run_jobs(jobs: &[SolveJob], workers: &Workers) -> Result<Vec<StudyRun>, String> {
+    match &workers.program {
+        None => {
+            for job in jobs {
+                eprintln!("  solving {}", job.label);
+                solve_job(job)?;
+            }
+        }
+        Some(program) => run_in_processes(program, jobs, workers.jobs.max(1))?,
+    }
+    jobs.iter().map(|j| load_run(&j.dir, &j.label)).collect()
+}
+
+fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result<(), String> {
+    use std::process::{Child, Command, Stdio};
+    let spawn = |job: &SolveJob| -> Result<Child, String> {
+        let mut cmd = Command::new(program);
+        cmd.arg("study-worker")
+            .arg("--model")
+            .arg(&job.model)
+            .arg("--criterion")
+            .arg(&job.criterion)
+            .arg("--nodes")
+            .arg(job.intervals.to_string())
+            .arg("--out")
+            .arg(&job.dir);
+        if let Some(p) = job.exponent {
+            cmd.arg("--exponent").arg(format!("{p:?}"));
+        }
+        cmd.stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("cannot start the study worker {}: {e}", program.display()))
+    };
+    let mut next = 0;
+    let mut running: Vec<(usize, Child)> = Vec::new();
+    let mut failure: Option<String> = None;
+    while next < jobs.len() || !running.is_empty() {
+        while failure.is_none() && next < jobs.len() && running.len() < at_once {
+            eprintln!("  solving {} (worker process)", jobs[next].label);
+            match spawn(&jobs[next]) {
+                Ok(child) => running.push((next, child)),
+                // The workers already running are waited for before the error is returned.
+                Err(e) => failure = Some(e),
+            }
+            next += 1;
+        }
+        if running.is_empty() {
+            break;
+        }
+        // Wait for the oldest running worker (jobs take similar times; order is irrelevant
+        // to the results).
+        let (k, child) = running.remove(0);
+        let out = child
+            .wait_with_output()
+            .map_err(|e| format!("study worker for {}: {e}", jobs[k].label))?;
+        if !out.status.success() && failure.is_none() {
+            failure = Some(format!(
+                "the solve of {} failed ({}):\n{}",
+                jobs[k].label,
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim_end()
+            ));
+        }
+    }
+    match failure {
+        Some(f) => Err(f),
+        None => Ok(()),
+    }
+}
+
+/// A finished solve read back from its result directory: `summary.json` and, for the
+/// charts, the crank angle and right-leg activations at the points of `solution.json`.
+pub fn load_run(dir: &Path, label: &str) -> Result<StudyRun, String> {
+    let summary: SolveSummary =
+        crate::io::json::read_json(dir.join("summary.json")).map_err(|e| e.to_string())?;
+    let solution: crate::commands::solve::SolutionFile =
+        crate::io::json::read_json(dir.join("solution.json")).map_err(|e| e.to_string())?;
+    let column = |name: &str| {
+        solution
+            .variables
+            .iter()
+            .position(|v| v == name)
+            .ok_or_else(|| {
+                format!(
+                    "{}: no variable {name}",
+                    dir.join("solution.json").display()
+                )
+            })
+    };
+    let theta = column("q[theta]")?;
+    let crank_deg = solution
+        .points
         .iter()
-        .map(|s| s.q[0].to_degrees())
+        .map(|p| p[theta].to_degrees())
         .collect();
-    let activation = (0..n)
-        .map(|m| outcome.samples.iter().map(|s| s.activation[m]).collect())
+    // Activations are stored per global muscle, the right leg's first.
+    let activations: Vec<usize> = solution
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.starts_with("activation["))
+        .map(|(i, _)| i)
+        .collect();
+    let activation = activations[..activations.len() / 2]
+        .iter()
+        .map(|&i| solution.points.iter().map(|p| p[i]).collect())
         .collect();
     Ok(StudyRun {
         label: label.to_string(),

@@ -2,9 +2,9 @@
 //! ACT p = 10, and the report in the seed's Table 6.2 form with its values side by side.
 
 use super::report::{
-    StudyRun, activation_chart, convergence_section, header, opt, row, run_solve, timing_chart,
+    SolveJob, Workers, activation_chart, convergence_section, header, opt, row, run_jobs,
+    timing_chart,
 };
-use crate::criteria::CriterionConfig;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -19,6 +19,8 @@ pub struct StudyOneOptions {
     /// Annealing evaluations per run of the multi-start protocol (0 skips the cross-check).
     pub anneal_evaluations: u64,
     pub seed: u64,
+    /// How the collocation solves run (serial in this process, or worker processes).
+    pub workers: Workers,
 }
 
 /// The seed's Study One values (Gidley 2016, Table 6.2 and text; SPEC §8).
@@ -88,29 +90,42 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
     let start = std::time::Instant::now();
     crate::commands::solve::check_nodes_capped(o.nodes)?;
     let sys = crate::commands::load_system(&o.model)?;
-    let reference = crate::reference_moments::reference_with_moments(&sys)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
     let work = result_dir.path().to_path_buf();
-    let mut criteria: Vec<CriterionConfig> = vec![CriterionConfig::preset("TRACKING", None)?];
+    let mut criteria: Vec<(&str, Option<f64>)> = vec![("TRACKING", None)];
     for name in ["STRESS", "ACT"] {
         for p in [2.0, 3.0, 10.0] {
-            criteria.push(CriterionConfig::preset(name, Some(p))?);
+            criteria.push((name, Some(p)));
         }
     }
     for name in ["ENERGY", "SMOOTH-ENERGY", "FDOT"] {
-        criteria.push(CriterionConfig::preset(name, None)?);
+        criteria.push((name, None));
     }
-    let mut runs: Vec<StudyRun> = Vec::new();
-    for c in criteria {
-        let label = c.name.clone();
-        eprintln!("study one: solving {label} (N = {})", o.nodes);
-        let dir = work.join(&label);
-        runs.push(run_solve(
-            &sys, &o.model, c, o.nodes, &reference, &dir, &label,
-        )?);
+    let mut jobs = Vec::new();
+    for (name, p) in criteria {
+        let label = crate::criteria::CriterionConfig::preset(name, p)?.name;
+        jobs.push(SolveJob {
+            dir: work.join(&label),
+            label,
+            model: o.model.clone(),
+            criterion: name.to_string(),
+            exponent: p,
+            intervals: o.nodes,
+        });
     }
+    eprintln!(
+        "study one: solving {} criteria (N = {}, {} at a time)",
+        jobs.len(),
+        o.nodes,
+        if o.workers.program.is_some() {
+            o.workers.jobs.max(1)
+        } else {
+            1
+        }
+    );
+    let runs = run_jobs(&jobs, &o.workers)?;
     // Annealing cross-check for ACT10.
     let mut anneal_note = String::new();
     if o.anneal_evaluations > 0 {

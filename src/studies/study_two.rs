@@ -3,8 +3,7 @@
 //! muscles, matching-torque shares, force effectiveness, kinematics and kinetics, with the
 //! seed's values side by side.
 
-use super::report::{StudyRun, convergence_section, header, row, run_solve};
-use crate::criteria::CriterionConfig;
+use super::report::{SolveJob, StudyRun, Workers, convergence_section, header, row, run_jobs};
 use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -15,6 +14,8 @@ pub struct StudyTwoOptions {
     pub nodes: usize,
     /// Replace an existing study directory `out`.
     pub force: bool,
+    /// How the solves run (serial in this process, or worker processes).
+    pub workers: Workers,
 }
 
 /// The seed's Study Two values (SPEC §8): metabolic cost difference from the standard model
@@ -60,23 +61,27 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
     let work = result_dir.path().to_path_buf();
-    let mut runs: Vec<StudyRun> = Vec::new();
     let mut muscle_lists: Vec<Vec<String>> = Vec::new();
+    let mut jobs = Vec::new();
     for (label, path) in &o.models {
-        eprintln!("study two: solving ACT10 on {label} ({})", path.display());
+        // Each model is loaded here first, so a bad file fails before any solve starts.
         let sys = crate::commands::load_system(path)?;
-        let reference = crate::reference_moments::reference_with_moments(&sys)?;
         muscle_lists.push(sys.model.muscles.iter().map(|m| m.name.clone()).collect());
-        runs.push(run_solve(
-            &sys,
-            path,
-            CriterionConfig::preset("ACT", Some(10.0))?,
-            o.nodes,
-            &reference,
-            &work.join(label),
-            label,
-        )?);
+        jobs.push(SolveJob {
+            label: label.clone(),
+            model: path.clone(),
+            criterion: "ACT".into(),
+            exponent: Some(10.0),
+            intervals: o.nodes,
+            dir: work.join(label),
+        });
     }
+    eprintln!(
+        "study two: solving ACT10 on {} models (N = {})",
+        jobs.len(),
+        o.nodes
+    );
+    let runs: Vec<StudyRun> = run_jobs(&jobs, &o.workers)?;
     let base = runs[0].summary.metabolic_power_w;
     let mut md = String::new();
     let _ = writeln!(

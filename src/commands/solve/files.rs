@@ -136,7 +136,7 @@ impl SolutionFile {
 }
 
 /// `summary.json` of a solve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SolveSummary {
     pub format_version: u32,
     pub tool: String,
@@ -180,7 +180,7 @@ pub struct SolveSummary {
     pub provenance: Option<crate::io::result_dir::Provenance>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TermValue {
     pub term: String,
     pub weight: f64,
