@@ -5,7 +5,7 @@
 //! - `summary.json` — the run's summary (format version, status, criterion, objective,
 //!   cadence, power, metabolic power, the [`RevolutionSummary`], …);
 //! - `timeseries.csv` — one row per sample of the final revolution (columns in
-//!   [`crate::analysis::time_series`]);
+//!   [`crate::analysis::time_series`], listed column by column in `docs/TIMESERIES.md`);
 //! - `kinematics.svg`, `kinetics.svg`, `muscles.svg`, `energetics.svg` — figures against crank
 //!   angle, with the reference mean ± SD where the data have the channel.
 

@@ -43,8 +43,14 @@ pub struct Derived {
     pub ce_force: Vec<f64>,
     /// CE power −F_CE v_CE [W] (positive when shortening).
     pub ce_power: Vec<f64>,
-    /// MTU power −F_T L̇_MTU [W].
+    /// MTU power −F_T L̇_MTU [W] (positive when the MTU shortens: delivered to the skeleton).
     pub mtu_power: Vec<f64>,
+    /// Power of the parallel elastic element −F_PE v_CE [W] and of the series elastic
+    /// element (tendon) −F_T L̇_T [W], both positive when the element shortens. With the
+    /// fibre's projection rate L̇_CE/cos φ (constant-thickness pennation) and the equilibrium
+    /// F_T = (F_CE + F_PE) cos φ, MTU power = CE + PE + SEE power.
+    pub pe_power: Vec<f64>,
+    pub see_power: Vec<f64>,
     pub metabolic_exact: Vec<f64>,
     pub metabolic_smoothed: Vec<f64>,
     /// Moment of each muscle at each joint of its leg [N m].
@@ -64,6 +70,8 @@ pub fn derive(sys: &System, s: &Sample) -> Derived {
         ce_force: vec![0.0; 2 * n],
         ce_power: vec![0.0; 2 * n],
         mtu_power: vec![0.0; 2 * n],
+        pe_power: vec![0.0; 2 * n],
+        see_power: vec![0.0; 2 * n],
         metabolic_exact: vec![0.0; 2 * n],
         metabolic_smoothed: vec![0.0; 2 * n],
         muscle_joint_moment: vec![[0.0; 3]; 2 * n],
@@ -108,6 +116,9 @@ pub fn derive(sys: &System, s: &Sample) -> Derived {
             d.ce_power[id] = -c.ce_force * s.fibre_velocity[id] * mp.optimal_length;
             let ldot: f64 = (0..3).map(|j| -paths[m].moment_arm[j] * dbeta[j]).sum();
             d.mtu_power[id] = -c.tendon_force * ldot;
+            let fibre_rate = s.fibre_velocity[id] * mp.optimal_length;
+            d.pe_power[id] = -c.pe_force * fibre_rate;
+            d.see_power[id] = -c.tendon_force * (ldot - fibre_rate / c.cos_pennation);
             d.min_active_factor = d.min_active_factor.min(c.active_factor);
             let input = EnergeticsInput {
                 excitation: s.excitation[id],
@@ -432,6 +443,20 @@ pub fn time_series(
                 derived[i].passive_moment[l][j]
             });
         }
+        for (j, jn) in ["hip", "knee", "ankle"].iter().enumerate() {
+            push(format!("{jn}_velocity_rad_s_{s}"), &|i| {
+                derived[i].joint_velocity[l][j]
+            });
+            push(format!("{jn}_muscle_moment_nm_{s}"), &|i| {
+                derived[i].muscle_moment[l][j]
+            });
+            push(format!("{jn}_power_w_{s}"), &|i| {
+                derived[i].net_moment[l][j] * derived[i].joint_velocity[l][j]
+            });
+            push(format!("{jn}_muscle_power_w_{s}"), &|i| {
+                derived[i].muscle_moment[l][j] * derived[i].joint_velocity[l][j]
+            });
+        }
     }
     for id in 0..2 * sys.n_muscles() {
         let name = sys.muscle_label(id);
@@ -448,6 +473,14 @@ pub fn time_series(
             derived[i].metabolic_exact[id]
         });
         push(format!("{name}_ce_power_w"), &|i| derived[i].ce_power[id]);
+        push(format!("{name}_pe_power_w"), &|i| derived[i].pe_power[id]);
+        push(format!("{name}_see_power_w"), &|i| derived[i].see_power[id]);
+        push(format!("{name}_mtu_power_w"), &|i| derived[i].mtu_power[id]);
+        for (j, jn) in ["hip", "knee", "ankle"].iter().enumerate() {
+            push(format!("{name}_{jn}_moment_nm"), &|i| {
+                derived[i].muscle_joint_moment[id][j]
+            });
+        }
     }
     cols
 }
