@@ -77,4 +77,5 @@ message_of!(
     crate::reference_moments::ReferenceMomentsError,
     crate::outputs::OutputError,
     crate::solve::SolveError,
+    crate::simulate::ForwardError,
 );

@@ -261,7 +261,7 @@ impl ShootingProblem {
         };
         let start = ForwardModel::new(&self.system, &exc, opts)
             .start_state(self.start_feet)
-            .map_err(|m| (0.0, m))?;
+            .map_err(|e| (0.0, e.to_string()))?;
         simulate(&self.system, &exc, &start, self.duration(), opts).map_err(|e| {
             let t = match &e {
                 crate::simulate::forward::SimulationError::Integration(ie) => match ie {

@@ -135,11 +135,43 @@ pub struct SimulationResult {
     pub duration: f64,
 }
 
+/// Why the forward model cannot be evaluated at a state (the right-hand side of the ODE), or
+/// cannot build its start state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ForwardError {
+    /// Inverse kinematics has no solution: the leg cannot reach its pedal at this crank angle
+    /// and foot angle [rad].
+    #[error(
+        "the {} leg cannot reach its pedal (crank angle {:.1} deg, foot angle {:.1} deg)",
+        .leg.name(),
+        .crank_angle.to_degrees(),
+        .foot_angle.to_degrees()
+    )]
+    PedalOutOfReach {
+        leg: Leg,
+        crank_angle: f64,
+        foot_angle: f64,
+    },
+    /// A muscle's force equilibrium has no fibre velocity (at this normalised fibre length).
+    #[error("muscle {muscle} equilibrium has no solution (l = {fibre_length:.3} L_opt)")]
+    NoMuscleEquilibrium { muscle: String, fibre_length: f64 },
+    /// The equations of motion cannot be solved for the accelerations.
+    #[error("singular equations of motion")]
+    SingularEquationsOfMotion,
+    /// The start pose (crank at TDC, the given foot angle) cannot be reached.
+    #[error("start pose out of reach")]
+    StartPoseOutOfReach,
+    /// A muscle has no isometric fibre length at the start state.
+    #[error("no isometric equilibrium for {muscle}")]
+    NoIsometricEquilibrium { muscle: String },
+}
+
 /// Errors of a forward simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimulationError {
     InvalidInput(String),
-    Integration(IntegrationError),
+    Integration(IntegrationError<ForwardError>),
 }
 
 impl std::fmt::Display for SimulationError {
@@ -203,7 +235,7 @@ impl<'a> ForwardModel<'a> {
         t: f64,
         x: &[f64],
         dx: Option<&mut [f64]>,
-    ) -> Result<Sample, String> {
+    ) -> Result<Sample, ForwardError> {
         let (q, v, acc, lambda) = self.compute(t, x)?;
         if let Some(dx) = dx {
             self.write_derivative(x, &acc, dx);
@@ -225,7 +257,7 @@ impl<'a> ForwardModel<'a> {
     /// The right-hand side `dx = f(t, x)` of the ODE alone: the same arithmetic as
     /// [`ForwardModel::evaluate`] without building a [`Sample`] (the integrator's inner loop
     /// allocates nothing).
-    pub fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+    pub fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ForwardError> {
         let (_, _, acc, _) = self.compute(t, x)?;
         self.write_derivative(x, &acc, dx);
         Ok(())
@@ -239,7 +271,7 @@ impl<'a> ForwardModel<'a> {
         &mut self,
         t: f64,
         x: &[f64],
-    ) -> Result<([f64; NQ], [f64; NQ], [f64; NQ], [f64; NC]), String> {
+    ) -> Result<([f64; NQ], [f64; NQ], [f64; NQ], [f64; NC]), ForwardError> {
         let sys = self.system;
         let sk = &sys.skeleton;
         let n = sys.n_muscles();
@@ -250,8 +282,13 @@ impl<'a> ForwardModel<'a> {
         v[0] = x[3];
         for leg in Leg::BOTH {
             let l = leg as usize;
-            let psi = leg_inverse_kinematics(sk, leg, x[0], x[1 + l])
-                .ok_or_else(|| format!("the {} leg cannot reach its pedal (crank angle {:.1} deg, foot angle {:.1} deg)", leg.name(), x[0].to_degrees(), x[1 + l].to_degrees()))?;
+            let psi = leg_inverse_kinematics(sk, leg, x[0], x[1 + l]).ok_or_else(|| {
+                ForwardError::PedalOutOfReach {
+                    leg,
+                    crank_angle: x[0],
+                    foot_angle: x[1 + l],
+                }
+            })?;
             let dv = dependent_velocities(sk, leg, &psi, x[0], x[3], x[4 + l]);
             let i = leg.first_coordinate();
             q[i..i + 3].copy_from_slice(&psi);
@@ -281,11 +318,10 @@ impl<'a> ForwardModel<'a> {
                         self.last_fibre_velocity[id],
                     );
                     if !vel.is_finite() || eval.residual.abs() > 1e-8 {
-                        return Err(format!(
-                            "muscle {} equilibrium has no solution (l = {:.3} L_opt)",
-                            sys.muscle_label(id),
-                            lce[id]
-                        ));
+                        return Err(ForwardError::NoMuscleEquilibrium {
+                            muscle: sys.muscle_label(id),
+                            fibre_length: lce[id],
+                        });
                     }
                     self.last_fibre_velocity[id] = vel;
                     scratch.fibre_velocity[id] = vel;
@@ -318,8 +354,8 @@ impl<'a> ForwardModel<'a> {
         } else {
             crate::model::LoadLaw::Constant(0.0)
         };
-        let (acc, lambda) =
-            forward_dynamics(&sk_eff, &load, &q, &v, &tau).ok_or("singular equations of motion")?;
+        let (acc, lambda) = forward_dynamics(&sk_eff, &load, &q, &v, &tau)
+            .ok_or(ForwardError::SingularEquationsOfMotion)?;
         Ok((q, v, acc, lambda))
     }
 
@@ -360,7 +396,7 @@ impl<'a> ForwardModel<'a> {
     /// Default start state: crank at TDC at the task's mean speed, feet at the given angles
     /// (rates zero), activations at the excitation's value at t = 0, and fibres in isometric
     /// equilibrium at those activations.
-    pub fn start_state(&self, foot_angle: [f64; 2]) -> Result<InitialState, String> {
+    pub fn start_state(&self, foot_angle: [f64; 2]) -> Result<InitialState, ForwardError> {
         let sys = self.system;
         let sk = &sys.skeleton;
         let n = sys.n_muscles();
@@ -369,14 +405,16 @@ impl<'a> ForwardModel<'a> {
         let mut lce = vec![1.0; 2 * n];
         for leg in Leg::BOTH {
             let psi = leg_inverse_kinematics(sk, leg, 0.0, foot_angle[leg as usize])
-                .ok_or("start pose out of reach")?;
+                .ok_or(ForwardError::StartPoseOutOfReach)?;
             let beta = sk.joint_angles(&psi);
             for m in 0..n {
                 let id = sys.muscle_id(leg, m);
                 let len = sys.model.muscles[m].path.length(&beta);
                 lce[id] =
                     isometric_fibre_length(&sys.model.muscles[m], u[id], len).ok_or_else(|| {
-                        format!("no isometric equilibrium for {}", sys.muscle_label(id))
+                        ForwardError::NoIsometricEquilibrium {
+                            muscle: sys.muscle_label(id),
+                        }
                     })?;
             }
         }
@@ -426,8 +464,8 @@ pub fn simulate(
     let mut stats = IntegratorStats::default();
     let mut samples = Vec::with_capacity(n_samples + 1);
     samples.push(
-        fm.evaluate(0.0, &x, None).map_err(|m| {
-            SimulationError::Integration(IntegrationError::Rhs { t: 0.0, message: m })
+        fm.evaluate(0.0, &x, None).map_err(|error| {
+            SimulationError::Integration(IntegrationError::Rhs { t: 0.0, error })
         })?,
     );
     let mut t = 0.0;
@@ -448,8 +486,8 @@ pub fn simulate(
             t = ts;
         }
         samples.push(
-            fm.evaluate(t, &x, None).map_err(|m| {
-                SimulationError::Integration(IntegrationError::Rhs { t, message: m })
+            fm.evaluate(t, &x, None).map_err(|error| {
+                SimulationError::Integration(IntegrationError::Rhs { t, error })
             })?,
         );
     }

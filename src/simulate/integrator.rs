@@ -54,13 +54,14 @@ impl IntegratorStats {
     }
 }
 
-/// Why an integration stopped early.
+/// Why an integration stopped early. `E` is the error of the right-hand side (for the forward
+/// model, [`crate::simulate::forward::ForwardError`]).
 #[derive(Debug, Clone, PartialEq)]
-pub enum IntegrationError {
+pub enum IntegrationError<E> {
     /// The right-hand side could not be evaluated (e.g. the leg could not reach the pedal).
     Rhs {
         t: f64,
-        message: String,
+        error: E,
     },
     StepTooSmall {
         t: f64,
@@ -71,11 +72,11 @@ pub enum IntegrationError {
     },
 }
 
-impl std::fmt::Display for IntegrationError {
+impl<E: std::fmt::Display> std::fmt::Display for IntegrationError<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            IntegrationError::Rhs { t, message } => {
-                write!(f, "right-hand side failed at t = {t:.6} s: {message}")
+            IntegrationError::Rhs { t, error } => {
+                write!(f, "right-hand side failed at t = {t:.6} s: {error}")
             }
             IntegrationError::StepTooSmall { t, step } => write!(
                 f,
@@ -160,23 +161,23 @@ impl Dopri5 {
         }
     }
 
-    /// Advance `y` from `t0` to exactly `t1` (> t0). `rhs(t, y, dy)` returns `Err(message)`
+    /// Advance `y` from `t0` to exactly `t1` (> t0). `rhs(t, y, dy)` returns `Err(error)`
     /// when it cannot be evaluated. Returns the step counters of this call.
-    pub fn integrate<F>(
+    pub fn integrate<F, E>(
         &mut self,
         rhs: &mut F,
         t0: f64,
         t1: f64,
         y: &mut [f64],
-    ) -> Result<IntegratorStats, IntegrationError>
+    ) -> Result<IntegratorStats, IntegrationError<E>>
     where
-        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), String>,
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
     {
         let n = y.len();
         let s = self.settings;
         let mut stats = IntegratorStats::default();
         let mut t = t0;
-        rhs(t, y, &mut self.k[0]).map_err(|m| IntegrationError::Rhs { t, message: m })?;
+        rhs(t, y, &mut self.k[0]).map_err(|error| IntegrationError::Rhs { t, error })?;
         stats.rhs_evaluations += 1;
         if self.h <= 0.0 {
             // Initial step from the derivative scale (Hairer et al. II.4, simplified).
@@ -207,7 +208,7 @@ impl Dopri5 {
             // A failed evaluation at a trial stage rejects the step (the trial state may be
             // unphysical when the step is too long); only a failure at an accepted state, or one
             // that persists down to the minimum step, ends the integration.
-            let mut stage_failure: Option<(f64, String)> = None;
+            let mut stage_failure: Option<(f64, E)> = None;
             for st in 1..7 {
                 for i in 0..n {
                     let mut acc = y[i];
@@ -226,11 +227,11 @@ impl Dopri5 {
                     self.ynew.copy_from_slice(&self.ytmp);
                 }
             }
-            if let Some((ts, message)) = stage_failure {
+            if let Some((ts, error)) = stage_failure {
                 stats.rejected_steps += 1;
                 self.h = h * 0.25;
                 if self.h < s.min_step {
-                    return Err(IntegrationError::Rhs { t: ts, message });
+                    return Err(IntegrationError::Rhs { t: ts, error });
                 }
                 continue;
             }
@@ -295,7 +296,7 @@ mod tests {
         let mut rhs = |_t: f64, y: &[f64], dy: &mut [f64]| {
             dy[0] = y[1];
             dy[1] = -y[0];
-            Ok(())
+            Ok::<(), String>(())
         };
         for &tol in &[1e-6, 1e-9] {
             let mut integ = Dopri5::new(

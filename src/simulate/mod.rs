@@ -7,7 +7,7 @@ pub mod integrator;
 
 pub use excitation::{Block, Excitation};
 pub use forward::{
-    ForwardModel, InitialState, Sample, SimulationOptions, SimulationResult, simulate,
+    ForwardError, ForwardModel, InitialState, Sample, SimulationOptions, SimulationResult, simulate,
 };
 pub use integrator::{IntegratorSettings, IntegratorStats};
 
@@ -159,5 +159,52 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A pose the leg cannot reach is refused by name, at the start state and in the
+    /// right-hand side (the integrator reports it with the time).
+    #[test]
+    fn unreachable_poses_are_named() {
+        let sys = system();
+        let exc = Excitation::Blocks {
+            period: 0.75,
+            blocks: vec![
+                Block {
+                    onset_deg: 0.0,
+                    offset_deg: 90.0,
+                    magnitude: 0.5
+                };
+                18
+            ],
+            minimum: 0.01,
+        };
+        let fm = ForwardModel::new(&sys, &exc, SimulationOptions::default());
+        let (quarter, half) = (std::f64::consts::FRAC_PI_2, std::f64::consts::PI);
+        let e = fm.start_state([quarter, quarter]).unwrap_err();
+        assert_eq!(e, ForwardError::StartPoseOutOfReach);
+        assert_eq!(e.to_string(), "start pose out of reach");
+        let e = fm.start_state([half, half]).unwrap_err();
+        assert_eq!(e.to_string(), "no isometric equilibrium for GAST_r");
+        let mut start = free_state(&sys);
+        start.crank_angle = 0.0;
+        start.foot_angle[1] = quarter;
+        let mut fm = ForwardModel::new(&sys, &exc, SimulationOptions::default());
+        let x = fm.layout().pack(&start);
+        let mut dx = vec![0.0; x.len()];
+        let e = fm.derivative(0.0, &x, &mut dx).unwrap_err();
+        assert!(
+            matches!(e, ForwardError::PedalOutOfReach { leg: Leg::Left, .. }),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "the left leg cannot reach its pedal (crank angle 0.0 deg, foot angle 90.0 deg)"
+        );
+        let e = simulate(&sys, &exc, &start, 0.1, SimulationOptions::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "integration failed: right-hand side failed at t = 0.000000 s: the left leg cannot \
+             reach its pedal (crank angle 0.0 deg, foot angle 90.0 deg)"
+        );
     }
 }
