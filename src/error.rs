@@ -78,4 +78,6 @@ message_of!(
     crate::outputs::OutputError,
     crate::solve::SolveError,
     crate::simulate::ForwardError,
+    crate::guess::GuessError,
+    crate::transcription::ResampleError,
 );

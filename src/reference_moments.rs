@@ -30,9 +30,9 @@ use crate::system::System;
 #[non_exhaustive]
 pub enum ReferenceMomentsError {
     /// The reference kinematics could not be built at a data angle
-    /// ([`crate::guess::reference_point`]; the message names the leg and the angle).
-    #[error("{0}")]
-    Kinematics(String),
+    /// ([`crate::guess::reference_point`]; the error names the leg and the angle).
+    #[error(transparent)]
+    Kinematics(crate::guess::GuessError),
     /// The leg cannot reach the pedal with the foot angle shifted by `dphi_deg` (the SD's
     /// central difference) at crank angle `theta` [rad].
     #[error("out of reach")]

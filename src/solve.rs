@@ -26,9 +26,9 @@ pub enum SolveError {
     /// The mesh does not fit the problem.
     #[error(transparent)]
     Transcription(#[from] TranscriptionError),
-    /// The default guess could not be made (`crate::guess`; the message says where).
-    #[error("{0}")]
-    DefaultGuess(String),
+    /// The default guess could not be made (the error says where).
+    #[error(transparent)]
+    DefaultGuess(crate::guess::GuessError),
     /// Guess points of another length than the problem's point vectors.
     #[error("guess points must have {expected} variables each")]
     GuessPointLength { expected: usize },
@@ -40,9 +40,9 @@ pub enum SolveError {
         intervals: usize,
         expected: usize,
     },
-    /// A guess on another mesh that cannot be resampled (`crate::transcription::resample`).
-    #[error("{0}")]
-    Resample(String),
+    /// A guess on another mesh that cannot be resampled.
+    #[error(transparent)]
+    Resample(crate::transcription::ResampleError),
     /// The initial point does not fit the NLP.
     #[error(transparent)]
     Nlp(#[from] NlpError),

@@ -218,6 +218,7 @@ fn static_optimisation_names_what_it_could_not_use() {
     let ok = pedalopt::guess::static_optimisation(&sys, &beta, &[0.0; 3], &[10.0, -20.0, 5.0]);
     assert!(ok.is_ok(), "{ok:?}");
     let e = pedalopt::guess::static_optimisation(&sys, &beta, &[0.0; 3], &[f64::NAN, 0.0, 0.0])
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not finite") && e.contains("NaN"), "{e}");
 }

@@ -24,6 +24,70 @@ use crate::skeleton::kinematics::{
 use crate::skeleton::{Leg, NQ, leg_angles};
 use crate::system::System;
 
+/// Why a default guess (or one of its steps) cannot be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GuessError {
+    /// The reference foot angle puts the foot out of reach at this (own) crank angle [rad].
+    #[error(
+        "the reference pedal angle puts the {} foot out of reach at crank angle {:.1} deg",
+        .leg.name(),
+        .crank_angle.to_degrees()
+    )]
+    FootOutOfReach { leg: Leg, crank_angle: f64 },
+    /// Inputs of the static optimisation that are not finite: the muscles whose forces or
+    /// moment arms are not (empty if all are), the joint moments and the passive moments.
+    #[error(
+        "static optimisation inputs not finite (muscles: {}; joint moments τ = {tau:?}, passive {passive:?})",
+        muscle_list(.muscles)
+    )]
+    NonFiniteInputs {
+        muscles: Vec<String>,
+        tau: [f64; 3],
+        passive: [f64; 3],
+    },
+    /// Clarabel refused the settings.
+    #[error("{0:?}")]
+    QpSettings(clarabel::solver::DefaultSettingsBuilderError),
+    /// Clarabel refused the QP.
+    #[error("static optimisation setup: {0:?}")]
+    QpSetup(clarabel::solver::SolverError),
+    /// The QP ended without a solution; `moments` are the hip, knee and ankle moments the
+    /// muscles had to meet after the passive and muscle-passive parts [N m].
+    #[error(
+        "static optimisation QP did not solve: {status:?} (hip, knee, ankle moments to meet after passive and muscle-passive parts: {:.1}, {:.1}, {:.1} N m)",
+        .moments[0],
+        .moments[1],
+        .moments[2]
+    )]
+    QpNotSolved {
+        status: clarabel::solver::SolverStatus,
+        moments: [f64; 3],
+    },
+    /// The static optimisation failed at one point of the default guess (joint angles in rad).
+    #[error(
+        "default guess, point {point} (t = {time:.4} s), {leg:?} leg at hip {:.0}°, knee {:.0}°, ankle {:.0}°: {source}",
+        .joint_angles[0].to_degrees(),
+        .joint_angles[1].to_degrees(),
+        .joint_angles[2].to_degrees()
+    )]
+    AtPoint {
+        point: usize,
+        time: f64,
+        leg: Leg,
+        joint_angles: [f64; 3],
+        source: Box<GuessError>,
+    },
+}
+
+fn muscle_list(muscles: &[String]) -> String {
+    if muscles.is_empty() {
+        "all finite".to_string()
+    } else {
+        muscles.join(", ")
+    }
+}
+
 /// Weight of the reserve moments in the static optimisation (per (N m)², relative to a² terms).
 pub const RESERVE_WEIGHT: f64 = 1e-2;
 
@@ -71,7 +135,7 @@ pub fn reference_point(
     foot_profile: &FootProfile,
     t: f64,
     force_scale: f64,
-) -> Result<GuessPoint, String> {
+) -> Result<GuessPoint, GuessError> {
     let sk = &sys.skeleton;
     let w = sys.model.task.mean_crank_speed();
     let th = w * t;
@@ -91,12 +155,9 @@ pub fn reference_point(
         let psi3 = -fa * deg;
         let dpsi3 = -fa1 * deg * w;
         let ddpsi3 = -fa2 * deg * w * w;
-        let psi = leg_inverse_kinematics(sk, leg, th, psi3).ok_or_else(|| {
-            format!(
-                "the reference pedal angle puts the {} foot out of reach at crank angle {:.1} deg",
-                leg.name(),
-                own.to_degrees()
-            )
+        let psi = leg_inverse_kinematics(sk, leg, th, psi3).ok_or(GuessError::FootOutOfReach {
+            leg,
+            crank_angle: own,
         })?;
         let dv = dependent_velocities(sk, leg, &psi, th, w, dpsi3);
         let i0 = leg.first_coordinate();
@@ -156,7 +217,7 @@ pub fn static_optimisation(
     beta: &[f64; 3],
     dbeta: &[f64; 3],
     tau: &[f64; 3],
-) -> Result<(Vec<f64>, f64), String> {
+) -> Result<(Vec<f64>, f64), GuessError> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
         DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
@@ -188,14 +249,11 @@ pub fn static_optimisation(
         .map(|m| sys.model.muscles[m].name.clone())
         .collect();
     if !bad.is_empty() || !tau.iter().chain(&passive).all(|v| v.is_finite()) {
-        return Err(format!(
-            "static optimisation inputs not finite (muscles: {}; joint moments τ = {tau:?}, passive {passive:?})",
-            if bad.is_empty() {
-                "all finite".to_string()
-            } else {
-                bad.join(", ")
-            }
-        ));
+        return Err(GuessError::NonFiniteInputs {
+            muscles: bad,
+            tau: *tau,
+            passive,
+        });
     }
     let nx = n + 3;
     // Equality rows (3): Σ r F_a a + s = τ − M_pass − Σ r F_p.
@@ -237,17 +295,17 @@ pub fn static_optimisation(
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .build()
-        .map_err(|e| format!("{e:?}"))?;
-    let mut solver = DefaultSolver::new(&p, &qv, &a_mat, &b, &cones, settings)
-        .map_err(|e| format!("static optimisation setup: {e:?}"))?;
+        .map_err(GuessError::QpSettings)?;
+    let mut solver =
+        DefaultSolver::new(&p, &qv, &a_mat, &b, &cones, settings).map_err(GuessError::QpSetup)?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         s => {
-            return Err(format!(
-                "static optimisation QP did not solve: {s:?} (hip, knee, ankle moments to meet after passive and muscle-passive parts: {:.1}, {:.1}, {:.1} N m)",
-                b[0], b[1], b[2]
-            ));
+            return Err(GuessError::QpNotSolved {
+                status: s,
+                moments: [b[0], b[1], b[2]],
+            });
         }
     }
     let x = &solver.solution.x;
@@ -265,7 +323,7 @@ pub fn default_guess(
     reference: &ReferenceSet,
     times: &[f64],
     period: f64,
-) -> Result<(Vec<Vec<f64>>, GuessReport), String> {
+) -> Result<(Vec<Vec<f64>>, GuessReport), GuessError> {
     let n = sys.n_muscles();
     let nt = 2 * n;
     let layout = PointLayout::new(nt);
@@ -286,13 +344,12 @@ pub fn default_guess(
                 &dbeta,
                 &[gp.tau[3 * l], gp.tau[3 * l + 1], gp.tau[3 * l + 2]],
             )
-            .map_err(|e| {
-                format!(
-                    "default guess, point {p} (t = {t:.4} s), {leg:?} leg at hip {:.0}°, knee {:.0}°, ankle {:.0}°: {e}",
-                    beta[0].to_degrees(),
-                    beta[1].to_degrees(),
-                    beta[2].to_degrees()
-                )
+            .map_err(|e| GuessError::AtPoint {
+                point: p,
+                time: t,
+                leg,
+                joint_angles: beta,
+                source: Box::new(e),
             })?;
             worst_reserve = worst_reserve.max(reserve);
             acts[l * n..(l + 1) * n].copy_from_slice(&a);
@@ -360,4 +417,33 @@ pub struct GuessReport {
     pub force_scale: f64,
     /// Largest reserve moment the static optimisation needed [N m] (0 = muscles sufficed).
     pub worst_reserve_moment: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A leg too short for the reference pedal angle is refused by name, and the default
+    /// guess passes the refusal on unchanged.
+    #[test]
+    fn a_leg_that_cannot_follow_the_reference_is_named() {
+        let text = crate::skeleton::tests::standard_model_text();
+        let mut sys = System::new(crate::model::Model::from_toml_str(&text, "standard").unwrap());
+        // Shorter than a model file may say (the model check would refuse it).
+        sys.skeleton.segment[0] = sys.skeleton.segment[0].map(|c| 0.5 * c);
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
+        let profile = FootProfile::from_reference(&reference);
+        let e = reference_point(&sys, &reference, &profile, 0.0, 1.0).unwrap_err();
+        assert!(
+            matches!(e, GuessError::FootOutOfReach { leg: Leg::Left, .. }),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "the reference pedal angle puts the left foot out of reach at crank angle 180.0 deg"
+        );
+        let period = sys.model.task.period();
+        let whole = default_guess(&sys, &reference, &[0.0], period).unwrap_err();
+        assert_eq!(whole.to_string(), e.to_string());
+    }
 }

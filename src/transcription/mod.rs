@@ -54,7 +54,7 @@
 mod assemble;
 pub mod resample;
 pub use assemble::Transcription;
-pub use resample::{MeshSolution, resample};
+pub use resample::{MeshSolution, ResampleError, resample};
 
 /// The collocation scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -58,6 +58,38 @@ impl MeshSolution<'_> {
     }
 }
 
+/// Why a solution cannot be resampled: it does not fit its own mesh or the DAE, or a time
+/// lies outside it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ResampleError {
+    #[error("resample: the source mesh needs at least one interval and a positive duration")]
+    EmptyMesh,
+    #[error(
+        "resample: a {scheme} solution on {intervals} intervals has {expected} points, got {got}"
+    )]
+    PointCount {
+        scheme: &'static str,
+        intervals: usize,
+        expected: usize,
+        got: usize,
+    },
+    #[error("resample: point {point} has {got} variables, the DAE has {expected}")]
+    PointLength {
+        point: usize,
+        got: usize,
+        expected: usize,
+    },
+    #[error("resample: {got} state offsets for {states} states")]
+    StateOffsets { got: usize, states: usize },
+    #[error("resample: the DAE cannot be evaluated at node {node} of the source solution")]
+    NotEvaluable { node: usize },
+    #[error("resample: time {0} is not finite")]
+    TimeNotFinite(f64),
+    #[error("resample: time {time} lies outside [0, {duration}] of an open-horizon solution")]
+    TimeOutside { time: f64, duration: f64 },
+}
+
 /// The solution `from` at `times` (each in [0, duration]; periodic solutions accept any time
 /// and wrap it), one point vector per time. The state derivatives at the nodes come from
 /// `dae` (the same DAE the solution was computed with).
@@ -65,37 +97,34 @@ pub fn resample<D: Dae>(
     dae: &D,
     from: &MeshSolution<'_>,
     times: &[f64],
-) -> Result<Vec<Vec<f64>>, String> {
+) -> Result<Vec<Vec<f64>>, ResampleError> {
     let nv = dae.structure().n_vars;
     if from.n_intervals < 1 || !(from.duration.is_finite() && from.duration > 0.0) {
-        return Err(
-            "resample: the source mesh needs at least one interval and a positive duration".into(),
-        );
+        return Err(ResampleError::EmptyMesh);
     }
     if from.points.len() != from.expected_points() {
-        return Err(format!(
-            "resample: a {} solution on {} intervals has {} points, got {}",
-            from.scheme.name(),
-            from.n_intervals,
-            from.expected_points(),
-            from.points.len()
-        ));
+        return Err(ResampleError::PointCount {
+            scheme: from.scheme.name(),
+            intervals: from.n_intervals,
+            expected: from.expected_points(),
+            got: from.points.len(),
+        });
     }
     if let Some(p) = from.points.iter().position(|p| p.len() != nv) {
-        return Err(format!(
-            "resample: point {p} has {} variables, the DAE has {nv}",
-            from.points[p].len()
-        ));
+        return Err(ResampleError::PointLength {
+            point: p,
+            got: from.points[p].len(),
+            expected: nv,
+        });
     }
     let states = &dae.structure().states;
     if let Some(o) = from.state_offsets
         && o.len() != states.len()
     {
-        return Err(format!(
-            "resample: {} state offsets for {} states",
-            o.len(),
-            states.len()
-        ));
+        return Err(ResampleError::StateOffsets {
+            got: o.len(),
+            states: states.len(),
+        });
     }
     // State derivatives at every node.
     let mut out = point_output_for(dae);
@@ -104,9 +133,7 @@ pub fn resample<D: Dae>(
     for k in 0..n_nodes {
         let p = from.node(k);
         if !dae.evaluate(&from.points[p], &mut out) {
-            return Err(format!(
-                "resample: the DAE cannot be evaluated at node {k} of the source solution"
-            ));
+            return Err(ResampleError::NotEvaluable { node: k });
         }
         f.push(out.derivatives.clone());
     }
@@ -126,17 +153,17 @@ pub fn resample<D: Dae>(
     let mut result = Vec::with_capacity(times.len());
     for &t in times {
         if !t.is_finite() {
-            return Err(format!("resample: time {t} is not finite"));
+            return Err(ResampleError::TimeNotFinite(t));
         }
         let tt = if periodic {
             t.rem_euclid(from.duration)
         } else if (0.0..=from.duration * (1.0 + 1e-12)).contains(&t) {
             t.min(from.duration)
         } else {
-            return Err(format!(
-                "resample: time {t} lies outside [0, {}] of an open-horizon solution",
-                from.duration
-            ));
+            return Err(ResampleError::TimeOutside {
+                time: t,
+                duration: from.duration,
+            });
         };
         let k = ((tt / h).floor() as usize).min(from.n_intervals - 1);
         let s = ((tt - k as f64 * h) / h).clamp(0.0, 1.0);
@@ -322,10 +349,76 @@ mod tests {
             points: short,
             ..from
         };
+        let e = resample(&rotor, &bad, &[0.1]).unwrap_err();
         assert!(
-            resample(&rotor, &bad, &[0.1])
-                .unwrap_err()
-                .contains("points")
+            matches!(e, ResampleError::PointCount { got: 3, .. })
+                && e.to_string().contains("points"),
+            "{e}"
+        );
+    }
+
+    /// Every refusal names what does not fit (each is the only guard on that input).
+    #[test]
+    fn misfit_inputs_are_refused_by_name() {
+        struct Nowhere(DaeStructure);
+        impl Dae for Nowhere {
+            fn structure(&self) -> &DaeStructure {
+                &self.0
+            }
+            fn evaluate(&self, _x: &[f64], _out: &mut PointOutput) -> bool {
+                false
+            }
+        }
+        let (omega, duration, n) = (1.3, 2.0, 4);
+        let dae = Oscillator::new(omega);
+        let points = sampled(Scheme::Trapezoidal, n, duration, omega);
+        let from = MeshSolution {
+            scheme: Scheme::Trapezoidal,
+            n_intervals: n,
+            duration,
+            state_offsets: None,
+            points: &points,
+        };
+        let err = |from: &MeshSolution<'_>, times: &[f64]| resample(&dae, from, times).unwrap_err();
+        let empty = MeshSolution {
+            n_intervals: 0,
+            ..from
+        };
+        assert_eq!(err(&empty, &[0.0]), ResampleError::EmptyMesh);
+        let mut narrow = points.clone();
+        narrow[2].pop();
+        let e = err(
+            &MeshSolution {
+                points: &narrow,
+                ..from
+            },
+            &[0.0],
+        );
+        assert_eq!(
+            e.to_string(),
+            "resample: point 2 has 3 variables, the DAE has 4"
+        );
+        let e = err(
+            &MeshSolution {
+                state_offsets: Some(&[1.0]),
+                points: &points[..n],
+                ..from
+            },
+            &[0.0],
+        );
+        assert_eq!(e.to_string(), "resample: 1 state offsets for 2 states");
+        let e = err(&from, &[f64::NAN]);
+        assert_eq!(e.to_string(), "resample: time NaN is not finite");
+        let e = err(&from, &[2.5]);
+        assert_eq!(
+            e.to_string(),
+            "resample: time 2.5 lies outside [0, 2] of an open-horizon solution"
+        );
+        let nowhere = Nowhere(dae.structure.clone());
+        let e = resample(&nowhere, &from, &[0.0]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "resample: the DAE cannot be evaluated at node 0 of the source solution"
         );
     }
 }
