@@ -80,4 +80,6 @@ message_of!(
     crate::simulate::ForwardError,
     crate::guess::GuessError,
     crate::transcription::ResampleError,
+    crate::shooting::ProtocolError,
+    crate::shooting::ShootingProblemError,
 );

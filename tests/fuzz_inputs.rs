@@ -429,7 +429,9 @@ fn mutated_inputs_never_panic() {
             share: 0.04,
             load: Box::new(move |t| {
                 std::fs::write(&path, t).unwrap();
-                pedalopt::shooting::ProtocolCheckpoint::load(&path).map(|_| ())
+                pedalopt::shooting::ProtocolCheckpoint::load(&path)
+                    .map(|_| ())
+                    .map_err(|x| e(&x))
             }),
         });
     }

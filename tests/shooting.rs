@@ -376,3 +376,106 @@ fn same_seed_same_files() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The protocol refuses, by name, what it cannot run or resume (each refusal is the only
+/// guard on that input): no initial guesses, no runs per start, and a checkpoint of another
+/// format, seed, multi-start protocol or set of initial guesses; a checkpoint file that is
+/// missing, not a checkpoint or of another format.
+#[test]
+fn protocol_refusals_are_named() {
+    use pedalopt::annealing::{Bounds, MultiStart};
+    use pedalopt::shooting::{ProtocolError, run_protocol};
+    let objective = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+    let bounds = Bounds::new(vec![-1.0; 2], vec![1.0; 2]).unwrap();
+    let settings = AnnealSettings {
+        max_evaluations: 50,
+        seed: 3,
+        ..Default::default()
+    };
+    let ms = MultiStart {
+        runs_per_start: 1,
+        refine_runs: 0,
+        parallel_runs: false,
+    };
+    let starts = vec![vec![0.5, -0.5]];
+    let id = serde_json::json!({"problem": "sphere"});
+    let opts = ProtocolOptions::default();
+    let run = |settings: &AnnealSettings,
+               ms: &MultiStart,
+               starts: &[Vec<f64>],
+               resume: Option<ProtocolCheckpoint>| {
+        run_protocol(
+            &objective,
+            &bounds,
+            settings,
+            ms,
+            starts,
+            id.clone(),
+            resume,
+            &opts,
+        )
+    };
+    let done = run(&settings, &ms, &starts, None).unwrap().checkpoint;
+    let msg = |e: ProtocolError| e.to_string();
+    assert_eq!(
+        msg(run(&settings, &ms, &[], None).unwrap_err()),
+        "the protocol needs at least one initial guess"
+    );
+    let none = MultiStart {
+        runs_per_start: 0,
+        ..ms.clone()
+    };
+    assert_eq!(
+        msg(run(&settings, &none, &starts, None).unwrap_err()),
+        "runs_per_start must be at least 1"
+    );
+    let mut other_format = done.clone();
+    other_format.format = 99;
+    assert_eq!(
+        msg(run(&settings, &ms, &starts, Some(other_format.clone())).unwrap_err()),
+        "checkpoint format 99 not supported (expected 1)"
+    );
+    let reseeded = AnnealSettings {
+        seed: 4,
+        ..settings.clone()
+    };
+    assert_eq!(
+        msg(run(&reseeded, &ms, &starts, Some(done.clone())).unwrap_err()),
+        "the checkpoint was written with seed 3, not 4"
+    );
+    let refined = MultiStart {
+        refine_runs: 1,
+        ..ms.clone()
+    };
+    assert!(matches!(
+        run(&settings, &refined, &starts, Some(done.clone())).unwrap_err(),
+        ProtocolError::OtherMultiStart
+    ));
+    let moved = vec![vec![0.25, -0.5]];
+    assert!(
+        msg(run(&settings, &ms, &moved, Some(done.clone())).unwrap_err())
+            .starts_with("the checkpoint's initial guesses differ")
+    );
+    let dir = temp_dir("refusals");
+    let missing = dir.join("missing.json");
+    assert!(
+        msg(ProtocolCheckpoint::load(&missing).unwrap_err())
+            .starts_with(&format!("cannot read checkpoint {}: ", missing.display()))
+    );
+    let garbage = dir.join("garbage.json");
+    std::fs::write(&garbage, "{\"format\": 1}").unwrap();
+    assert!(matches!(
+        ProtocolCheckpoint::load(&garbage).unwrap_err(),
+        ProtocolError::Parse { .. }
+    ));
+    let old = dir.join("old.json");
+    other_format.save(&old).unwrap();
+    assert_eq!(
+        msg(ProtocolCheckpoint::load(&old).unwrap_err()),
+        format!(
+            "checkpoint {}: format 99 not supported (expected 1)",
+            old.display()
+        )
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

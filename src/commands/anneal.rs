@@ -278,7 +278,7 @@ pub fn anneal(
         }
         v
     };
-    run_protocol(
+    Ok(run_protocol(
         &objective,
         &problem.bounds(),
         settings,
@@ -287,7 +287,7 @@ pub fn anneal(
         identity,
         resume,
         options,
-    )
+    )?)
 }
 
 /// Shift θ of a solution file by whole turns so that it starts in (−π, π] (the collocation
@@ -487,7 +487,7 @@ pub fn problem_from_args(
         Some(p) => ShootingConfig::load(p).map_err(|e| e.to_string())?,
         None => ShootingConfig::default(),
     };
-    ShootingProblem::new(sys, criterion, reference, config)
+    Ok(ShootingProblem::new(sys, criterion, reference, config)?)
 }
 
 /// The initial guesses: the base pattern (`start` file, or the default pattern) and its

@@ -34,10 +34,11 @@ pub use config::{
     LegMode, PenaltyWeights, ShootingConfig, StartSettings, shooting_anneal_defaults,
 };
 pub use objective::{
-    Evaluation, Outcome, Penalties, RevolutionScore, ShootingProblem, TermScore, point_vector,
-    reference_start_feet, wrap_angle,
+    Evaluation, Outcome, Penalties, RevolutionScore, ShootingProblem, ShootingProblemError,
+    TermScore, point_vector, reference_start_feet, wrap_angle,
 };
 pub use params::BlockParameters;
 pub use protocol::{
-    ProtocolCheckpoint, ProtocolOptions, ProtocolOutcome, RunSlot, RunTiming, run_protocol,
+    ProtocolCheckpoint, ProtocolError, ProtocolOptions, ProtocolOutcome, RunSlot, RunTiming,
+    run_protocol,
 };

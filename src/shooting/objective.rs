@@ -178,6 +178,16 @@ pub fn reference_start_feet(reference: &ReferenceSet) -> [f64; 2] {
     ]
 }
 
+/// Why a shooting problem cannot be built: its configuration or its criterion is invalid.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShootingProblemError {
+    #[error(transparent)]
+    Config(#[from] super::config::ShootingConfigError),
+    #[error(transparent)]
+    Criterion(#[from] crate::criteria::CriterionError),
+}
+
 /// A shooting problem: a system, a criterion and the shooting configuration.
 ///
 /// Evaluation of a parameter vector x: the block excitation of x; the start state
@@ -202,8 +212,8 @@ impl ShootingProblem {
         criterion: CriterionConfig,
         reference: &ReferenceSet,
         config: ShootingConfig,
-    ) -> Result<ShootingProblem, String> {
-        config.validate().map_err(|e| e.to_string())?;
+    ) -> Result<ShootingProblem, ShootingProblemError> {
+        config.validate()?;
         let lookup = |name: &str| crate::criteria::tracked_channel(reference, name);
         let terms = criterion.build(Some(&lookup))?;
         let passive_in_criterion = criterion.terms.iter().any(|t| t.kind == "passive_moments");

@@ -173,10 +173,12 @@ impl BlockParameters {
 
     /// The parameter vector of a block file (which must match this mode's muscles; for
     /// independent legs a half-cycle-shift file gives the left leg the shifted blocks).
-    pub fn from_block_file(&self, file: &BlockFile) -> Result<Vec<f64>, String> {
+    pub fn from_block_file(
+        &self,
+        file: &BlockFile,
+    ) -> Result<Vec<f64>, crate::simulate::excitation::ExcitationError> {
         let exc =
-            crate::simulate::excitation::blocks_from_file(file, &self.names, self.period, 0.0)
-                .map_err(|e| e.to_string())?;
+            crate::simulate::excitation::blocks_from_file(file, &self.names, self.period, 0.0)?;
         let Excitation::Blocks { blocks, .. } = exc else {
             unreachable!("blocks_from_file returns blocks")
         };

@@ -32,6 +32,62 @@ use std::time::Instant;
 /// Version of the protocol checkpoint layout.
 pub const PROTOCOL_FORMAT: u32 = 1;
 
+/// Why a protocol cannot start, resume or store its checkpoint.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ProtocolError {
+    /// The checkpoint could not be serialised.
+    #[error(transparent)]
+    Serialise(serde_json::Error),
+    #[error("cannot write checkpoint {}: {source}", .path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot read checkpoint {}: {source}", .path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A checkpoint file that is not a protocol checkpoint.
+    #[error("checkpoint {}: {source}", .path.display())]
+    Parse {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    /// A checkpoint file of another layout version.
+    #[error("checkpoint {}: format {format} not supported (expected {PROTOCOL_FORMAT})", .path.display())]
+    FileFormat { path: PathBuf, format: u32 },
+    #[error("the protocol needs at least one initial guess")]
+    NoStarts,
+    #[error("runs_per_start must be at least 1")]
+    NoRunsPerStart,
+    /// A checkpoint (given to resume) of another layout version.
+    #[error("checkpoint format {0} not supported (expected {PROTOCOL_FORMAT})")]
+    CheckpointFormat(u32),
+    #[error(
+        "the checkpoint belongs to a different problem (model, criterion or shooting settings differ)"
+    )]
+    OtherProblem,
+    #[error("the checkpoint was written with seed {found}, not {expected}")]
+    OtherSeed { found: u64, expected: u64 },
+    #[error("the checkpoint's multi-start protocol differs (runs_per_start, refine_runs)")]
+    OtherMultiStart,
+    #[error(
+        "the checkpoint's initial guesses differ (give the same --start, --config and --seed as the interrupted run)"
+    )]
+    OtherStarts,
+    /// The annealer refused the settings or the bounds.
+    #[error(transparent)]
+    Annealer(AnnealError),
+    /// The protocol was interrupted (`ProtocolOptions::interrupt_after_checkpoints`).
+    #[error("protocol interrupted")]
+    Interrupted,
+    /// A run failed.
+    #[error("run {index}: {source}")]
+    Run { index: usize, source: AnnealError },
+}
+
 /// One run of the protocol and its latest checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,28 +119,36 @@ pub struct ProtocolCheckpoint {
 
 impl ProtocolCheckpoint {
     /// Write atomically (temporary file, then rename).
-    pub fn save(&self, path: &Path) -> Result<(), String> {
-        let text = serde_json::to_string(self).map_err(|e| e.to_string())?;
+    pub fn save(&self, path: &Path) -> Result<(), ProtocolError> {
+        let text = serde_json::to_string(self).map_err(ProtocolError::Serialise)?;
         let mut tmp = path.as_os_str().to_os_string();
         tmp.push(".tmp");
         let tmp = PathBuf::from(tmp);
-        std::fs::write(&tmp, text + "\n")
-            .map_err(|e| format!("cannot write checkpoint {}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, path)
-            .map_err(|e| format!("cannot write checkpoint {}: {e}", path.display()))
+        std::fs::write(&tmp, text + "\n").map_err(|source| ProtocolError::Write {
+            path: tmp.clone(),
+            source,
+        })?;
+        std::fs::rename(&tmp, path).map_err(|source| ProtocolError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
-    pub fn load(path: &Path) -> Result<ProtocolCheckpoint, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read checkpoint {}: {e}", path.display()))?;
-        let c: ProtocolCheckpoint = serde_json::from_str(&text)
-            .map_err(|e| format!("checkpoint {}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<ProtocolCheckpoint, ProtocolError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProtocolError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let c: ProtocolCheckpoint =
+            serde_json::from_str(&text).map_err(|source| ProtocolError::Parse {
+                path: path.to_path_buf(),
+                source,
+            })?;
         if c.format != PROTOCOL_FORMAT {
-            return Err(format!(
-                "checkpoint {}: format {} not supported (expected {PROTOCOL_FORMAT})",
-                path.display(),
-                c.format
-            ));
+            return Err(ProtocolError::FileFormat {
+                path: path.to_path_buf(),
+                format: c.format,
+            });
         }
         Ok(c)
     }
@@ -217,15 +281,15 @@ pub fn run_protocol<F>(
     problem: serde_json::Value,
     resume: Option<ProtocolCheckpoint>,
     options: &ProtocolOptions,
-) -> Result<ProtocolOutcome, String>
+) -> Result<ProtocolOutcome, ProtocolError>
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
     if starts.is_empty() {
-        return Err("the protocol needs at least one initial guess".into());
+        return Err(ProtocolError::NoStarts);
     }
     if multi_start.runs_per_start == 0 {
-        return Err("runs_per_start must be at least 1".into());
+        return Err(ProtocolError::NoRunsPerStart);
     }
     let mut slots = Vec::new();
     for (s, x) in starts.iter().enumerate() {
@@ -257,30 +321,24 @@ where
     }
     if let Some(old) = &resume {
         if old.format != PROTOCOL_FORMAT {
-            return Err(format!(
-                "checkpoint format {} not supported (expected {PROTOCOL_FORMAT})",
-                old.format
-            ));
+            return Err(ProtocolError::CheckpointFormat(old.format));
         }
         if old.problem != problem {
-            return Err("the checkpoint belongs to a different problem (model, criterion or shooting settings differ)".into());
+            return Err(ProtocolError::OtherProblem);
         }
         if old.settings.seed != settings.seed {
-            return Err(format!(
-                "the checkpoint was written with seed {}, not {}",
-                old.settings.seed, settings.seed
-            ));
+            return Err(ProtocolError::OtherSeed {
+                found: old.settings.seed,
+                expected: settings.seed,
+            });
         }
         if old.multi_start.runs_per_start != multi_start.runs_per_start
             || old.multi_start.refine_runs != multi_start.refine_runs
         {
-            return Err(
-                "the checkpoint's multi-start protocol differs (runs_per_start, refine_runs)"
-                    .into(),
-            );
+            return Err(ProtocolError::OtherMultiStart);
         }
         if old.starts != starts {
-            return Err("the checkpoint's initial guesses differ (give the same --start, --config and --seed as the interrupted run)".into());
+            return Err(ProtocolError::OtherStarts);
         }
         for (slot, o) in slots.iter_mut().zip(&old.runs) {
             if o.index == slot.index && o.seed == slot.seed {
@@ -383,11 +441,11 @@ fn run_slots<F>(
     slots: &[RunSlot],
     shared: &Shared,
     parallel: bool,
-) -> Result<Vec<(AnnealResult, RunTiming)>, String>
+) -> Result<Vec<(AnnealResult, RunTiming)>, ProtocolError>
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
-    let one = |slot: &RunSlot| -> Result<(AnnealResult, RunTiming), String> {
+    let one = |slot: &RunSlot| -> Result<(AnnealResult, RunTiming), ProtocolError> {
         let offset = shared.clock.elapsed().as_secs_f64();
         let run_settings = AnnealSettings {
             seed: slot.seed,
@@ -395,17 +453,17 @@ where
         };
         let index = slot.index;
         let mut annealer = Annealer::new(objective, bounds.clone(), run_settings)
-            .map_err(|e| e.to_string())?
+            .map_err(ProtocolError::Annealer)?
             .on_checkpoint(move |c| shared.store(index, c));
         let run = match &slot.checkpoint {
             Some(c) => annealer.resume(c.clone()),
             None => annealer.run(&slot.start),
         }
-        .map_err(|e| {
+        .map_err(|source| {
             if shared.interrupted.load(Ordering::SeqCst) {
-                "protocol interrupted".to_string()
+                ProtocolError::Interrupted
             } else {
-                format!("run {index}: {e}")
+                ProtocolError::Run { index, source }
             }
         })?;
         let r = run.result;
