@@ -82,4 +82,7 @@ message_of!(
     crate::transcription::ResampleError,
     crate::shooting::ProtocolError,
     crate::shooting::ShootingProblemError,
+    crate::paths::MissingShippedFile,
+    crate::split::UnknownPostureSet,
+    crate::transcription::UnknownScheme,
 );

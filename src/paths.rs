@@ -14,21 +14,36 @@ pub fn crate_root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A shipped file that is not where this build expects it: its path relative to the
+/// repository root, where it was looked for, and the command-line option that names the file
+/// explicitly.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "the shipped file {relative} is not at {} (this binary was built from {}, which has \
+     moved or lost it); name the file with {option}",
+    .path.display(),
+    crate_root().display()
+)]
+pub struct MissingShippedFile {
+    pub relative: String,
+    pub path: PathBuf,
+    pub option: String,
+}
+
 /// A file shipped with the repository, by its path relative to the repository root.
 ///
 /// Errors name the file, the directory it was looked for in, and `option`, the command-line
 /// option that names the file explicitly.
-pub fn shipped(relative: &str, option: &str) -> Result<PathBuf, String> {
+pub fn shipped(relative: &str, option: &str) -> Result<PathBuf, MissingShippedFile> {
     let path = crate_root().join(relative);
     if path.exists() {
         Ok(path)
     } else {
-        Err(format!(
-            "the shipped file {relative} is not at {} (this binary was built from {}, which has \
-             moved or lost it); name the file with {option}",
-            path.display(),
-            crate_root().display()
-        ))
+        Err(MissingShippedFile {
+            relative: relative.to_owned(),
+            path,
+            option: option.to_owned(),
+        })
     }
 }
 
@@ -64,7 +79,9 @@ mod tests {
     fn shipped_files_are_found_and_missing_ones_named() {
         let p = shipped("models/standard.toml", "--model").unwrap();
         assert!(p.is_absolute() && p.is_file());
-        let e = shipped("models/no-such.toml", "--model").unwrap_err();
+        let e = shipped("models/no-such.toml", "--model")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("models/no-such.toml") && e.contains("--model"),
             "{e}"

@@ -68,7 +68,7 @@ impl Table {
         values: Vec<f64>,
     ) -> Result<(), IoError> {
         let name = name.into();
-        validate_name(&name).map_err(IoError::InvalidTable)?;
+        validate_name(&name).map_err(|e| IoError::InvalidTable(e.to_string()))?;
         if self.names.contains(&name) {
             return Err(IoError::InvalidTable(format!("duplicate column `{name}`")));
         }
@@ -247,7 +247,7 @@ pub fn read_csv_str(text: &str, origin: &str) -> Result<Table, IoError> {
         }
         if !header_seen {
             for name in line.split(',').map(str::trim) {
-                validate_name(name).map_err(|m| parse_err(line_no, None, m))?;
+                validate_name(name).map_err(|e| parse_err(line_no, None, e.to_string()))?;
                 if table.names.iter().any(|n| n == name) {
                     return Err(parse_err(
                         line_no,
@@ -295,22 +295,31 @@ pub fn read_csv_str(text: &str, origin: &str) -> Result<Table, IoError> {
     Ok(table)
 }
 
-fn validate_name(name: &str) -> Result<(), String> {
+/// Why a column name is not valid (its text becomes the message of an [`IoError`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum ColumnNameError {
+    #[error("empty column name")]
+    Empty,
+    #[error("column name {0:?} has leading or trailing white space")]
+    WhiteSpace(String),
+    #[error("column name {0:?} starts with '#'")]
+    Hash(String),
+    #[error("column name {0:?} contains a comma, quote or line break")]
+    Separator(String),
+}
+
+fn validate_name(name: &str) -> Result<(), ColumnNameError> {
     if name.is_empty() {
-        return Err("empty column name".into());
+        return Err(ColumnNameError::Empty);
     }
     if name.trim() != name {
-        return Err(format!(
-            "column name {name:?} has leading or trailing white space"
-        ));
+        return Err(ColumnNameError::WhiteSpace(name.to_owned()));
     }
     if name.starts_with('#') {
-        return Err(format!("column name {name:?} starts with '#'"));
+        return Err(ColumnNameError::Hash(name.to_owned()));
     }
     if name.contains([',', '"', '\n', '\r']) {
-        return Err(format!(
-            "column name {name:?} contains a comma, quote or line break"
-        ));
+        return Err(ColumnNameError::Separator(name.to_owned()));
     }
     Ok(())
 }
@@ -318,6 +327,29 @@ fn validate_name(name: &str) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn invalid_column_names_are_refused_by_name() {
+        let refused = |name: &str| {
+            let mut t = Table::default();
+            t.push_column(name, vec![1.0]).unwrap_err().to_string()
+        };
+        assert_eq!(refused(""), "invalid table: empty column name");
+        assert_eq!(
+            refused(" t"),
+            "invalid table: column name \" t\" has leading or trailing white space"
+        );
+        assert_eq!(
+            refused("#t"),
+            "invalid table: column name \"#t\" starts with '#'"
+        );
+        assert_eq!(
+            refused("a\"b"),
+            "invalid table: column name \"a\\\"b\" contains a comma, quote or line break"
+        );
+        let e = read_csv_str("time,,x\n1,2,3\n", "t.csv").unwrap_err();
+        assert_eq!(e.to_string(), "t.csv, line 1: empty column name");
+    }
 
     #[test]
     fn values_round_trip_bit_for_bit() {

@@ -31,13 +31,18 @@ impl PostureSet {
     }
 }
 
+/// A posture-set name other than `grid` or `curves`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown posture set {0:?} (grid or curves)")]
+pub struct UnknownPostureSet(pub String);
+
 impl std::str::FromStr for PostureSet {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownPostureSet;
+    fn from_str(s: &str) -> Result<Self, UnknownPostureSet> {
         match s {
             "grid" => Ok(PostureSet::Grid),
             "curves" => Ok(PostureSet::Curves),
-            _ => Err(format!("unknown posture set {s:?} (grid or curves)")),
+            _ => Err(UnknownPostureSet(s.to_owned())),
         }
     }
 }

@@ -74,7 +74,7 @@ use crate::solver::{IpoptOption, IpoptSettings, SolveStatus, SolverError};
 use crate::system::System;
 
 pub use fit::{FitEvaluation, TorqueFitProblem};
-pub use grid::{PostureGrid, PostureSet, muscle_torques};
+pub use grid::{PostureGrid, PostureSet, UnknownPostureSet, muscle_torques};
 pub use plan::{
     MuscleValues, START_FIBRE_EXCURSION, SplitPlan, fibre_length_with_stretch, halved_values, plan,
     start_values,

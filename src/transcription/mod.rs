@@ -73,15 +73,18 @@ impl Scheme {
     }
 }
 
+/// A scheme name other than `trapezoidal` or `hermite-simpson`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown scheme {0:?} (use trapezoidal or hermite-simpson)")]
+pub struct UnknownScheme(pub String);
+
 impl std::str::FromStr for Scheme {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownScheme;
+    fn from_str(s: &str) -> Result<Self, UnknownScheme> {
         match s {
             "trapezoidal" => Ok(Scheme::Trapezoidal),
             "hermite-simpson" => Ok(Scheme::HermiteSimpson),
-            _ => Err(format!(
-                "unknown scheme {s:?} (use trapezoidal or hermite-simpson)"
-            )),
+            _ => Err(UnknownScheme(s.to_owned())),
         }
     }
 }
