@@ -85,4 +85,5 @@ message_of!(
     crate::paths::MissingShippedFile,
     crate::split::UnknownPostureSet,
     crate::transcription::UnknownScheme,
+    crate::validation::ValidationError,
 );

@@ -58,6 +58,17 @@ pub struct Posture {
     pub beta: [f64; 3],
 }
 
+/// Why the model sections cannot be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ValidationError {
+    /// The right leg cannot reach its pedal at this crank angle with the reference foot angle.
+    #[error(
+        "the leg cannot reach the pedal at crank angle {crank_deg} deg with the reference foot angle"
+    )]
+    PedalOutOfReach { crank_deg: usize },
+}
+
 /// The reference revolution of the right leg every `step_deg` whole crank degrees (1: the
 /// report's 360 postures; `check-model` takes 5); an error names the crank angle at which the
 /// leg cannot reach the pedal.
@@ -65,16 +76,15 @@ pub fn reference_revolution(
     sys: &System,
     reference: &ReferenceSet,
     step_deg: usize,
-) -> Result<Vec<Posture>, String> {
+) -> Result<Vec<Posture>, ValidationError> {
     let foot = reference.channel(Channel::FootAngle);
     (0..360)
         .step_by(step_deg.max(1))
         .map(|d| {
             let th = (d as f64).to_radians();
             let psi3 = -foot.mean(th).value.to_radians();
-            let psi = leg_inverse_kinematics(&sys.skeleton, Leg::Right, th, psi3).ok_or_else(
-                || format!("the leg cannot reach the pedal at crank angle {d} deg with the reference foot angle"),
-            )?;
+            let psi = leg_inverse_kinematics(&sys.skeleton, Leg::Right, th, psi3)
+                .ok_or(ValidationError::PedalOutOfReach { crank_deg: d })?;
             Ok(Posture {
                 crank_deg: d as f64,
                 beta: sys.skeleton.joint_angles(&psi),
@@ -372,7 +382,7 @@ fn nm(x: f64) -> String {
 /// The model sections of `docs/VALIDATION.md` (`pedalopt validate`): passive moments against
 /// Riener & Edrich, their net work, and the fibre operating ranges, over the reference
 /// revolution. Deterministic (no solve): the same model gives the same text.
-pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, String> {
+pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, ValidationError> {
     use std::fmt::Write;
     let rev = reference_revolution(sys, reference, 1)?;
     let c = passive_comparison(sys, &rev);
@@ -552,6 +562,24 @@ mod tests {
     /// in the model's exponential form) does no net work (the bound: 0.1 J), nor do the
     /// relaxed muscles (elastic); Riener & Edrich's whole-joint field, which the standard model
     /// applies today, does.
+    /// A leg that cannot follow the reference revolution is refused with the crank angle.
+    #[test]
+    fn an_unreachable_reference_revolution_names_the_crank_angle() {
+        let (mut sys, reference) = standard();
+        // Shorter than a model file may say (the model check would refuse it).
+        sys.skeleton.segment[0] = sys.skeleton.segment[0].map(|c| 0.5 * c);
+        let e = reference_revolution(&sys, &reference, 1).unwrap_err();
+        let ValidationError::PedalOutOfReach { crank_deg } = e.clone();
+        assert!(crank_deg < 360, "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "the leg cannot reach the pedal at crank angle {crank_deg} deg with the reference foot angle"
+            )
+        );
+        assert_eq!(model_report(&sys, &reference).unwrap_err(), e);
+    }
+
     #[test]
     fn passive_work_over_the_reference_revolution() {
         let (mut sys, reference) = standard();
