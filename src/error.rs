@@ -86,4 +86,5 @@ message_of!(
     crate::split::UnknownPostureSet,
     crate::transcription::UnknownScheme,
     crate::validation::ValidationError,
+    crate::studies::report::StudyError,
 );

@@ -93,7 +93,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 Some(m) => m.clone(),
                 None => crate::paths::shipped("models/standard.toml", "--model")?,
             };
-            study_one::run(&study_one::StudyOneOptions {
+            Ok(study_one::run(&study_one::StudyOneOptions {
                 model,
                 out: args.out.clone(),
                 nodes: args.nodes,
@@ -101,14 +101,14 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 seed: args.seed,
                 force: args.force,
                 workers,
-            })
+            })?)
         }
         "two" => {
             let models_dir = match &args.models_dir {
                 Some(d) => d.clone(),
                 None => crate::paths::shipped("models", "--models-dir")?,
             };
-            study_two::run(&study_two::StudyTwoOptions {
+            Ok(study_two::run(&study_two::StudyTwoOptions {
                 models: ["standard", "rect10", "hams10", "gast10"]
                     .iter()
                     .map(|n| (n.to_string(), models_dir.join(format!("{n}.toml"))))
@@ -117,7 +117,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 nodes: args.nodes,
                 force: args.force,
                 workers,
-            })
+            })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),
     }

@@ -8,6 +8,57 @@ use crate::solve::{GuessSource, SolveSettings};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+/// Why a study cannot run its solves or write its report.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// An error of the command layer the studies still call into (the node-count check,
+    /// writing a solve's outputs, `pedalopt anneal`): its message.
+    #[error("{0}")]
+    Command(String),
+    #[error(transparent)]
+    Model(#[from] crate::error::ModelError),
+    #[error(transparent)]
+    ReferenceMoments(#[from] crate::reference_moments::ReferenceMomentsError),
+    #[error(transparent)]
+    Criterion(#[from] crate::criteria::CriterionError),
+    #[error(transparent)]
+    Solve(#[from] crate::solve::SolveError),
+    #[error(transparent)]
+    ResultDir(#[from] crate::io::result_dir::ResultDirError),
+    /// A result file of a solve that cannot be read, or a figure that cannot be written.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+    #[error("cannot start the study worker {}: {source}", .program.display())]
+    WorkerStart {
+        program: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("study worker for {label}: {source}")]
+    WorkerWait {
+        label: String,
+        source: std::io::Error,
+    },
+    /// A worker process that ended unsuccessfully, with its standard error (trailing white
+    /// space trimmed).
+    #[error("the solve of {label} failed ({status}):\n{stderr}")]
+    WorkerFailed {
+        label: String,
+        status: std::process::ExitStatus,
+        stderr: String,
+    },
+    /// A `solution.json` without a variable the report needs.
+    #[error("{}: no variable {name}", .path.display())]
+    NoVariable { path: PathBuf, name: String },
+    #[error("cannot write {}: {source}", .path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write report: {0}")]
+    WriteReport(std::io::Error),
+}
+
 /// One finished solve of a study.
 pub struct StudyRun {
     pub label: String,
@@ -51,8 +102,8 @@ impl Workers {
 }
 
 /// Solve `job` in this process and write its outputs (what `pedalopt study-worker` runs).
-pub fn solve_job(job: &SolveJob) -> Result<(), String> {
-    let sys = crate::commands::load_system(&job.model)?;
+pub fn solve_job(job: &SolveJob) -> Result<(), StudyError> {
+    let sys = crate::system::System::new(crate::model::Model::load(&job.model)?);
     let reference = crate::reference_moments::reference_with_moments(&sys)?;
     let settings = SolveSettings {
         criterion: CriterionConfig::preset(&job.criterion, job.exponent)?,
@@ -71,7 +122,8 @@ pub fn solve_job(job: &SolveJob) -> Result<(), String> {
         &outcome,
         &reference,
         "collocation",
-    )?;
+    )
+    .map_err(StudyError::Command)?;
     Ok(())
 }
 
@@ -80,7 +132,7 @@ pub fn solve_job(job: &SolveJob) -> Result<(), String> {
 /// independent of the process it runs in (`crate::solver::process`), and the report reads
 /// every run from its files either way, so a parallel study writes the same solutions and
 /// reports as a serial one (`tests/study_parallel.rs`).
-pub fn run_jobs(jobs: &[SolveJob], workers: &Workers) -> Result<Vec<StudyRun>, String> {
+pub fn run_jobs(jobs: &[SolveJob], workers: &Workers) -> Result<Vec<StudyRun>, StudyError> {
     match &workers.program {
         None => {
             for job in jobs {
@@ -93,9 +145,9 @@ pub fn run_jobs(jobs: &[SolveJob], workers: &Workers) -> Result<Vec<StudyRun>, S
     jobs.iter().map(|j| load_run(&j.dir, &j.label)).collect()
 }
 
-fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result<(), String> {
+fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result<(), StudyError> {
     use std::process::{Child, Command, Stdio};
-    let spawn = |job: &SolveJob| -> Result<Child, String> {
+    let spawn = |job: &SolveJob| -> Result<Child, StudyError> {
         let mut cmd = Command::new(program);
         cmd.arg("study-worker")
             .arg("--model")
@@ -113,11 +165,14 @@ fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("cannot start the study worker {}: {e}", program.display()))
+            .map_err(|source| StudyError::WorkerStart {
+                program: program.to_path_buf(),
+                source,
+            })
     };
     let mut next = 0;
     let mut running: Vec<(usize, Child)> = Vec::new();
-    let mut failure: Option<String> = None;
+    let mut failure: Option<StudyError> = None;
     while next < jobs.len() || !running.is_empty() {
         while failure.is_none() && next < jobs.len() && running.len() < at_once {
             eprintln!("  solving {} (worker process)", jobs[next].label);
@@ -136,14 +191,16 @@ fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result
         let (k, child) = running.remove(0);
         let out = child
             .wait_with_output()
-            .map_err(|e| format!("study worker for {}: {e}", jobs[k].label))?;
+            .map_err(|source| StudyError::WorkerWait {
+                label: jobs[k].label.clone(),
+                source,
+            })?;
         if !out.status.success() && failure.is_none() {
-            failure = Some(format!(
-                "the solve of {} failed ({}):\n{}",
-                jobs[k].label,
-                out.status,
-                String::from_utf8_lossy(&out.stderr).trim_end()
-            ));
+            failure = Some(StudyError::WorkerFailed {
+                label: jobs[k].label.clone(),
+                status: out.status,
+                stderr: String::from_utf8_lossy(&out.stderr).trim_end().to_string(),
+            });
         }
     }
     match failure {
@@ -154,21 +211,18 @@ fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result
 
 /// A finished solve read back from its result directory: `summary.json` and, for the
 /// charts, the crank angle and right-leg activations at the points of `solution.json`.
-pub fn load_run(dir: &Path, label: &str) -> Result<StudyRun, String> {
-    let summary: SolveSummary =
-        crate::io::json::read_json(dir.join("summary.json")).map_err(|e| e.to_string())?;
+pub fn load_run(dir: &Path, label: &str) -> Result<StudyRun, StudyError> {
+    let summary: SolveSummary = crate::io::json::read_json(dir.join("summary.json"))?;
     let solution: crate::commands::solve::SolutionFile =
-        crate::io::json::read_json(dir.join("solution.json")).map_err(|e| e.to_string())?;
+        crate::io::json::read_json(dir.join("solution.json"))?;
     let column = |name: &str| {
         solution
             .variables
             .iter()
             .position(|v| v == name)
-            .ok_or_else(|| {
-                format!(
-                    "{}: no variable {name}",
-                    dir.join("solution.json").display()
-                )
+            .ok_or_else(|| StudyError::NoVariable {
+                path: dir.join("solution.json"),
+                name: name.to_string(),
             })
     };
     let theta = column("q[theta]")?;
@@ -224,7 +278,7 @@ pub fn timing_chart(
     title: &str,
     muscle_names: &[String],
     runs: &[StudyRun],
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let mut fig = Figure::new(title.to_string()).with_columns(3);
     for (m, name) in muscle_names.iter().enumerate() {
         let mut p = Panel::new(
@@ -264,7 +318,7 @@ pub fn timing_chart(
         }
         fig = fig.with_panel(p);
     }
-    write_svg(path, &fig).map_err(|e| e.to_string())
+    Ok(write_svg(path, &fig)?)
 }
 
 /// Activation of each muscle over the cycle for every run (one panel per muscle).
@@ -273,7 +327,7 @@ pub fn activation_chart(
     title: &str,
     muscle_names: &[String],
     runs: &[StudyRun],
-) -> Result<(), String> {
+) -> Result<(), StudyError> {
     let mut fig = Figure::new(title.to_string()).with_columns(3);
     for (m, name) in muscle_names.iter().enumerate() {
         let mut p = Panel::new(format!("{name} activation"), "activation [-]");
@@ -307,7 +361,7 @@ pub fn activation_chart(
         }
         fig = fig.with_panel(p);
     }
-    write_svg(path, &fig).map_err(|e| e.to_string())
+    Ok(write_svg(path, &fig)?)
 }
 
 /// Append a Markdown section on convergence of every run.
@@ -344,5 +398,52 @@ pub fn convergence_section(md: &mut String, runs: &[StudyRun]) {
                 format!("{:.2}", s.power_w),
             ])
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(dir: &Path) -> SolveJob {
+        SolveJob {
+            label: "ACT10".into(),
+            model: PathBuf::from("models/standard.toml"),
+            criterion: "ACT".into(),
+            exponent: Some(10.0),
+            intervals: 10,
+            dir: dir.to_path_buf(),
+        }
+    }
+
+    /// A worker that cannot start, or that fails, is reported by name (nothing else guards
+    /// these); a run with no result files names the file.
+    #[test]
+    fn worker_failures_are_named() {
+        let dir = std::env::temp_dir().join(format!("pedalopt_study_{}", std::process::id()));
+        let missing = Path::new("/nonexistent/pedalopt");
+        let workers = |program: &Path| Workers {
+            program: Some(program.to_path_buf()),
+            jobs: 1,
+        };
+        let e = run_jobs(&[job(&dir)], &workers(missing)).err().unwrap();
+        assert!(matches!(e, StudyError::WorkerStart { .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .starts_with("cannot start the study worker /nonexistent/pedalopt: "),
+            "{e}"
+        );
+        let e = run_jobs(&[job(&dir)], &workers(Path::new("false")))
+            .err()
+            .unwrap();
+        assert!(matches!(e, StudyError::WorkerFailed { .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .starts_with("the solve of ACT10 failed (exit status: 1):"),
+            "{e}"
+        );
+        let e = load_run(&dir, "ACT10").err().unwrap();
+        assert!(matches!(e, StudyError::Io(_)), "{e:?}");
+        assert!(e.to_string().contains("summary.json"), "{e}");
     }
 }

@@ -2,8 +2,8 @@
 //! ACT p = 10, and the report in the seed's Table 6.2 form with its values side by side.
 
 use super::report::{
-    SolveJob, Workers, activation_chart, convergence_section, header, opt, row, run_jobs,
-    timing_chart,
+    SolveJob, StudyError, Workers, activation_chart, convergence_section, header, opt, row,
+    run_jobs, timing_chart,
 };
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -86,10 +86,10 @@ pub const TABLE_CHANNELS: [(&str, &str); 5] = [
     ("ankle_moment", "ankle"),
 ];
 
-pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
+pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
     let start = std::time::Instant::now();
-    crate::commands::solve::check_nodes_capped(o.nodes)?;
-    let sys = crate::commands::load_system(&o.model)?;
+    crate::commands::solve::check_nodes_capped(o.nodes).map_err(StudyError::Command)?;
+    let sys = crate::system::System::new(crate::model::Model::load(&o.model)?);
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
@@ -149,11 +149,9 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
             quiet: true,
             force: false,
         };
-        let code = crate::commands::anneal::run(&args)?;
-        let s: serde_json::Value =
-            crate::io::json::read_json(dir.join("summary.json")).map_err(|e| e.to_string())?;
-        let t: serde_json::Value =
-            crate::io::json::read_json(dir.join("timing.json")).map_err(|e| e.to_string())?;
+        let code = crate::commands::anneal::run(&args).map_err(StudyError::Command)?;
+        let s: serde_json::Value = crate::io::json::read_json(dir.join("summary.json"))?;
+        let t: serde_json::Value = crate::io::json::read_json(dir.join("timing.json"))?;
         let act = runs
             .iter()
             .find(|r| r.label == "ACT10")
@@ -200,8 +198,10 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
         let md = work.join("compare.md");
         if let Ok(text) = std::fs::read_to_string(&md) {
             let fixed = text.replace(&work.display().to_string(), &o.out.display().to_string());
-            std::fs::write(&md, fixed)
-                .map_err(|e| format!("cannot write {}: {e}", md.display()))?;
+            std::fs::write(&md, fixed).map_err(|source| StudyError::Write {
+                path: md.clone(),
+                source,
+            })?;
         }
     }
     // Report.
@@ -356,7 +356,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, String> {
         md,
         "- The seed optimised block excitations by simulated annealing; collocation optimises continuous excitations, which can reach lower criterion values."
     );
-    std::fs::write(work.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    std::fs::write(work.join("report.md"), md).map_err(StudyError::WriteReport)?;
     result_dir.commit()?;
     println!(
         "study one finished in {:.0} s; report {}",

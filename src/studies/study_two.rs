@@ -3,7 +3,9 @@
 //! muscles, matching-torque shares, force effectiveness, kinematics and kinetics, with the
 //! seed's values side by side.
 
-use super::report::{SolveJob, StudyRun, Workers, convergence_section, header, row, run_jobs};
+use super::report::{
+    SolveJob, StudyError, StudyRun, Workers, convergence_section, header, row, run_jobs,
+};
 use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -44,19 +46,16 @@ fn size_class(pct: f64) -> &'static str {
     }
 }
 
-fn read_series(dir: &Path, column: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let t = crate::io::csv::read_csv(dir.join("timeseries.csv")).map_err(|e| e.to_string())?;
-    let x = t
-        .column("crank_angle_deg")
-        .map_err(|e| e.to_string())?
-        .to_vec();
-    let y = t.column(column).map_err(|e| e.to_string())?.to_vec();
+fn read_series(dir: &Path, column: &str) -> Result<(Vec<f64>, Vec<f64>), StudyError> {
+    let t = crate::io::csv::read_csv(dir.join("timeseries.csv"))?;
+    let x = t.column("crank_angle_deg")?.to_vec();
+    let y = t.column(column)?.to_vec();
     Ok((x, y))
 }
 
-pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
+pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     let start = std::time::Instant::now();
-    crate::commands::solve::check_nodes_capped(o.nodes)?;
+    crate::commands::solve::check_nodes_capped(o.nodes).map_err(StudyError::Command)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
@@ -65,7 +64,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
     let mut jobs = Vec::new();
     for (label, path) in &o.models {
         // Each model is loaded here first, so a bad file fails before any solve starts.
-        let sys = crate::commands::load_system(path)?;
+        let sys = crate::system::System::new(crate::model::Model::load(path)?);
         muscle_lists.push(sys.model.muscles.iter().map(|m| m.name.clone()).collect());
         jobs.push(SolveJob {
             label: label.clone(),
@@ -363,7 +362,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         }
         fig = fig.with_panel(p);
     }
-    write_svg(work.join("kinematics_kinetics.svg"), &fig).map_err(|e| e.to_string())?;
+    write_svg(work.join("kinematics_kinetics.svg"), &fig)?;
     // Pedal-force vectors along the pedal path (every 30°).
     let mut fig =
         Figure::new("Study Two: right pedal force vectors (foot on pedal) around the crank circle")
@@ -394,7 +393,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         p = p.with_series(Series::new("force (400 N = 0.25 m)", vx, vy).with_colour(k));
         fig = fig.with_panel(p);
     }
-    write_svg(work.join("pedal_force_vectors.svg"), &fig).map_err(|e| e.to_string())?;
+    write_svg(work.join("pedal_force_vectors.svg"), &fig)?;
     let _ = writeln!(
         md,
         "\nFigures: `kinematics_kinetics.svg` (joint angles, net joint moments, pedal angle, crank torque and tangential force of the four models), `pedal_force_vectors.svg`; each model's full outputs in its folder.\n"
@@ -469,7 +468,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, String> {
         md,
         "- The seed optimised block excitations by simulated annealing; these are collocation optima of the same criterion with continuous excitations."
     );
-    std::fs::write(work.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))?;
+    std::fs::write(work.join("report.md"), md).map_err(StudyError::WriteReport)?;
     result_dir.commit()?;
     println!(
         "study two finished in {:.0} s; report {}",
