@@ -6,6 +6,28 @@ use super::*;
 // Callbacks
 // ---------------------------------------------------------------------------------------------
 
+/// What a callback found wrong with the sizes or pointers Ipopt passed. Its text becomes the
+/// message of the solve's [`CallbackError`], a `String` because it also holds the text of a
+/// panic payload.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub(super) enum CallbackFault {
+    #[error("Ipopt passed {what} of length {len}, expected {expected}")]
+    Length {
+        what: &'static str,
+        len: Index,
+        expected: usize,
+    },
+    #[error("Ipopt passed a NULL {what}")]
+    Null { what: &'static str },
+    #[error("Ipopt passed n = {n}, m = {m}, expected {expected_n}, {expected_m}")]
+    Dimensions {
+        n: Index,
+        m: Index,
+        expected_n: usize,
+        expected_m: usize,
+    },
+}
+
 /// State shared with the trampolines through Ipopt's user-data pointer.
 pub(super) struct Context<'p, 'c> {
     pub(super) problem: &'p mut dyn NlpProblem,
@@ -47,7 +69,7 @@ impl Context<'_, '_> {
 pub(super) unsafe fn dispatch(
     user_data: UserDataPtr,
     callback: &'static str,
-    body: impl FnOnce(&mut Context<'_, '_>) -> Result<Bool, String>,
+    body: impl FnOnce(&mut Context<'_, '_>) -> Result<Bool, CallbackFault>,
 ) -> Bool {
     if user_data.is_null() {
         return FALSE;
@@ -59,10 +81,10 @@ pub(super) unsafe fn dispatch(
     }
     match panic::catch_unwind(AssertUnwindSafe(|| body(&mut *ctx))) {
         Ok(Ok(result)) => result,
-        Ok(Err(message)) => {
+        Ok(Err(fault)) => {
             ctx.error = Some(CallbackError {
                 callback,
-                message,
+                message: fault.to_string(),
                 panicked: false,
             });
             FALSE
@@ -93,8 +115,8 @@ pub(super) unsafe fn input_slice<'s, T>(
     ptr: *const T,
     len: Index,
     expected: usize,
-    what: &str,
-) -> Result<&'s [T], String> {
+    what: &'static str,
+) -> Result<&'s [T], CallbackFault> {
     check_len(ptr.is_null(), len, expected, what)?;
     if expected == 0 {
         return Ok(&[]);
@@ -111,8 +133,8 @@ pub(super) unsafe fn output_slice<'s, T>(
     ptr: *mut T,
     len: Index,
     expected: usize,
-    what: &str,
-) -> Result<&'s mut [T], String> {
+    what: &'static str,
+) -> Result<&'s mut [T], CallbackFault> {
     check_len(ptr.is_null(), len, expected, what)?;
     if expected == 0 {
         return Ok(&mut []);
@@ -125,15 +147,17 @@ pub(super) fn check_len(
     is_null: bool,
     len: Index,
     expected: usize,
-    what: &str,
-) -> Result<(), String> {
+    what: &'static str,
+) -> Result<(), CallbackFault> {
     if usize::try_from(len).ok() != Some(expected) {
-        return Err(format!(
-            "Ipopt passed {what} of length {len}, expected {expected}"
-        ));
+        return Err(CallbackFault::Length {
+            what,
+            len,
+            expected,
+        });
     }
     if is_null && expected > 0 {
-        return Err(format!("Ipopt passed a NULL {what}"));
+        return Err(CallbackFault::Null { what });
     }
     Ok(())
 }
@@ -231,10 +255,12 @@ pub(super) unsafe extern "C" fn eval_jac_g(
         dispatch(user_data, "jacobian", |ctx| {
             let nnz = ctx.jac_rows.len();
             if usize::try_from(n).ok() != Some(ctx.n) || usize::try_from(m).ok() != Some(ctx.m) {
-                return Err(format!(
-                    "Ipopt passed n = {n}, m = {m}, expected {}, {}",
-                    ctx.n, ctx.m
-                ));
+                return Err(CallbackFault::Dimensions {
+                    n,
+                    m,
+                    expected_n: ctx.n,
+                    expected_m: ctx.m,
+                });
             }
             if values.is_null() {
                 // Structure request: x may be NULL here.
@@ -348,5 +374,29 @@ pub(super) unsafe extern "C" fn intermediate(
             ctx.progress_seconds += t.elapsed().as_secs_f64();
             Ok(if go_on { TRUE } else { FALSE })
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sizes or pointers from Ipopt that do not fit the problem are named (the only guard
+    /// before the arrays are read or written).
+    #[test]
+    fn array_mismatches_are_named() {
+        assert_eq!(check_len(false, 3, 3, "x"), Ok(()));
+        assert_eq!(check_len(true, 0, 0, "lambda"), Ok(()));
+        let e = check_len(false, 2, 3, "x").unwrap_err();
+        assert_eq!(e.to_string(), "Ipopt passed x of length 2, expected 3");
+        let e = check_len(true, 3, 3, "gradient").unwrap_err();
+        assert_eq!(e.to_string(), "Ipopt passed a NULL gradient");
+        let e = CallbackFault::Dimensions {
+            n: 2,
+            m: 1,
+            expected_n: 3,
+            expected_m: 1,
+        };
+        assert_eq!(e.to_string(), "Ipopt passed n = 2, m = 1, expected 3, 1");
     }
 }
