@@ -157,10 +157,13 @@ fn failures_score_a_finite_penalty() {
         off[3 * b + 2] = 0.01;
     }
     let e = p.evaluate(&off);
-    let Outcome::Failed { time, .. } = e.outcome else {
+    let Outcome::Failed { time, message } = e.outcome else {
         panic!("expected a failed simulation, got {:?}", e.outcome)
     };
     assert!(time > 0.0 && time < p.duration());
+    // The outcome records the simulation's error: its time and its message.
+    let err = p.simulate(&off, p.annealing_integrator()).unwrap_err();
+    assert_eq!((err.time(), err.to_string()), (time, message));
     assert!(
         e.objective.is_finite()
             && e.objective == p.failure_value(time)

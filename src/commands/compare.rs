@@ -259,10 +259,11 @@ pub fn measure(
             .map_err(|e| format!("{}: {e}", blocks.display()))?;
         let run = problem
             .simulate(&x, IntegratorSettings::default())
-            .map_err(|(t, m)| {
+            .map_err(|e| {
                 format!(
-                    "{}: the block pattern does not simulate (t = {t:.3} s): {m}",
-                    dir.display()
+                    "{}: the block pattern does not simulate (t = {:.3} s): {e}",
+                    dir.display(),
+                    e.time()
                 )
             })?;
         (

@@ -35,7 +35,7 @@ pub use config::{
 };
 pub use objective::{
     Evaluation, Outcome, Penalties, RevolutionScore, ShootingProblem, ShootingProblemError,
-    TermScore, point_vector, reference_start_feet, wrap_angle,
+    ShootingSimulationError, TermScore, point_vector, reference_start_feet, wrap_angle,
 };
 pub use params::BlockParameters;
 pub use protocol::{

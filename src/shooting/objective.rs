@@ -188,6 +188,36 @@ pub enum ShootingProblemError {
     Criterion(#[from] crate::criteria::CriterionError),
 }
 
+/// Why a parameter vector does not simulate: its start state cannot be built, or the
+/// simulation stops early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShootingSimulationError {
+    #[error(transparent)]
+    Start(crate::simulate::ForwardError),
+    #[error(transparent)]
+    Simulation(crate::simulate::forward::SimulationError),
+}
+
+impl ShootingSimulationError {
+    /// Simulated time at which it failed [s] (0 for the start state and invalid input).
+    pub fn time(&self) -> f64 {
+        use crate::simulate::forward::SimulationError;
+        use crate::simulate::integrator::IntegrationError;
+        match self {
+            ShootingSimulationError::Start(_) => 0.0,
+            ShootingSimulationError::Simulation(e) => match e {
+                SimulationError::Integration(ie) => match ie {
+                    IntegrationError::Rhs { t, .. }
+                    | IntegrationError::StepTooSmall { t, .. }
+                    | IntegrationError::TooManySteps { t } => *t,
+                },
+                SimulationError::InvalidInput(_) => 0.0,
+            },
+        }
+    }
+}
+
 /// A shooting problem: a system, a criterion and the shooting configuration.
 ///
 /// Evaluation of a parameter vector x: the block excitation of x; the start state
@@ -256,13 +286,14 @@ impl ShootingProblem {
         }
     }
 
-    /// Simulate a parameter vector from the start state. `Err((time, message))` when the
-    /// start state cannot be built (time 0) or the simulation fails.
+    /// Simulate a parameter vector from the start state; the error says why the start state
+    /// cannot be built or the simulation failed, and when
+    /// ([`ShootingSimulationError::time`]).
     pub fn simulate(
         &self,
         x: &[f64],
         integrator: IntegratorSettings,
-    ) -> Result<SimulationResult, (f64, String)> {
+    ) -> Result<SimulationResult, ShootingSimulationError> {
         let exc = self.excitation(x);
         let opts = SimulationOptions {
             integrator,
@@ -271,18 +302,9 @@ impl ShootingProblem {
         };
         let start = ForwardModel::new(&self.system, &exc, opts)
             .start_state(self.start_feet)
-            .map_err(|e| (0.0, e.to_string()))?;
-        simulate(&self.system, &exc, &start, self.duration(), opts).map_err(|e| {
-            let t = match &e {
-                crate::simulate::forward::SimulationError::Integration(ie) => match ie {
-                    crate::simulate::integrator::IntegrationError::Rhs { t, .. }
-                    | crate::simulate::integrator::IntegrationError::StepTooSmall { t, .. }
-                    | crate::simulate::integrator::IntegrationError::TooManySteps { t } => *t,
-                },
-                crate::simulate::forward::SimulationError::InvalidInput(_) => 0.0,
-            };
-            (t, e.to_string())
-        })
+            .map_err(ShootingSimulationError::Start)?;
+        simulate(&self.system, &exc, &start, self.duration(), opts)
+            .map_err(ShootingSimulationError::Simulation)
     }
 
     /// The samples of the last revolution of a simulation of this problem.
@@ -334,13 +356,19 @@ impl ShootingProblem {
                     )
                 }
             }
-            Err((time, message)) => (
-                Evaluation {
-                    objective: self.failure_value(time),
-                    outcome: Outcome::Failed { time, message },
-                },
-                None,
-            ),
+            Err(e) => {
+                let time = e.time();
+                (
+                    Evaluation {
+                        objective: self.failure_value(time),
+                        outcome: Outcome::Failed {
+                            time,
+                            message: e.to_string(),
+                        },
+                    },
+                    None,
+                )
+            }
         }
     }
 
