@@ -3,6 +3,7 @@
 //! earlier path).
 
 pub use crate::reference_moments;
+pub mod energy_transfer;
 pub mod report;
 pub mod study_one;
 pub mod study_two;

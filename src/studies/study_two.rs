@@ -61,11 +61,13 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
     let work = result_dir.path().to_path_buf();
     let mut muscle_lists: Vec<Vec<String>> = Vec::new();
+    let mut systems = Vec::new();
     let mut jobs = Vec::new();
     for (label, path) in &o.models {
         // Each model is loaded here first, so a bad file fails before any solve starts.
         let sys = crate::system::System::new(crate::model::Model::load(path)?);
         muscle_lists.push(sys.model.muscles.iter().map(|m| m.name.clone()).collect());
+        systems.push(sys);
         jobs.push(SolveJob {
             label: label.clone(),
             model: path.clone(),
@@ -334,7 +336,14 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             }
         }
     }
-    let _ = writeln!(md, "\n## Convergence\n");
+    let _ = writeln!(md);
+    let transfers = runs
+        .iter()
+        .zip(&systems)
+        .map(|(r, sys)| super::energy_transfer::Transfer::from_run(sys, &r.label, &r.out_dir))
+        .collect::<Result<Vec<_>, _>>()?;
+    md.push_str(&super::energy_transfer::section(&work, &transfers)?);
+    let _ = writeln!(md, "## Convergence\n");
     convergence_section(&mut md, &runs);
     // Figures: joint angles, moments, pedal angle, crank torque, pedal-force vectors.
     let mut fig =
@@ -396,7 +405,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     write_svg(work.join("pedal_force_vectors.svg"), &fig)?;
     let _ = writeln!(
         md,
-        "\nFigures: `kinematics_kinetics.svg` (joint angles, net joint moments, pedal angle, crank torque and tangential force of the four models), `pedal_force_vectors.svg`; each model's full outputs in its folder.\n"
+        "\nFigures: `kinematics_kinetics.svg` (joint angles, net joint moments, pedal angle, crank torque and tangential force of the four models), `pedal_force_vectors.svg`, `energy_transfer.svg` (above); each model's full outputs in its folder.\n"
     );
     let _ = writeln!(md, "## Differences from the seed, stated\n");
     for r in runs.iter().skip(1) {

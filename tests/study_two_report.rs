@@ -1,0 +1,186 @@
+//! `pedalopt study two` at a small mesh: the energy-transfer tables and figure exist, the
+//! time courses written beside the report follow from each run's `timeseries.csv` (recomputed
+//! here independently: a muscle crosses a joint where its moment column is not zero), and they
+//! integrate to the values in the report's tables.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+fn read_csv(path: &Path) -> BTreeMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols: BTreeMap<String, Vec<f64>> = names.iter().map(|n| (n.clone(), vec![])).collect();
+    for l in lines {
+        for (n, v) in names.iter().zip(l.split(',')) {
+            cols.get_mut(n).unwrap().push(v.parse().unwrap());
+        }
+    }
+    cols
+}
+
+fn trapezoid(t: &[f64], y: &[f64]) -> f64 {
+    (1..t.len())
+        .map(|i| 0.5 * (t[i] - t[i - 1]) * (y[i] + y[i - 1]))
+        .sum()
+}
+
+/// The rows of the Markdown table whose header starts with `head`, as cells.
+fn table(report: &str, head: &str) -> Vec<Vec<String>> {
+    let lines: Vec<&str> = report.lines().collect();
+    let start = lines
+        .iter()
+        .position(|l| l.starts_with(head))
+        .unwrap_or_else(|| panic!("no table {head}"));
+    lines[start + 2..]
+        .iter()
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            l.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn energy_transfer_tables_figure_and_time_courses_agree() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("pedalopt_study_two_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
+        .args(["study", "two", "--nodes", "6", "--out"])
+        .arg(&out)
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let models = ["standard", "rect10", "hams10", "gast10"];
+    for f in [
+        "report.md",
+        "energy_transfer.svg",
+        "kinematics_kinetics.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Energy transfer over the cycle"));
+    let joints_table = table(&report, "| model | joint | joint power net");
+    let muscles_table = table(&report, "| model | muscle | a / b |");
+    assert_eq!(joints_table.len(), 3 * models.len());
+    let joints = ["hip", "knee", "ankle"];
+    for model in models {
+        let ts = read_csv(&out.join(model).join("timeseries.csv"));
+        let et = read_csv(&out.join(format!("energy_transfer_{model}.csv")));
+        let t = &ts["time_s"];
+        assert_eq!(&et["time_s"], t);
+        let muscles: Vec<String> = ts
+            .keys()
+            .filter_map(|k| k.strip_suffix("_mtu_power_w"))
+            .filter(|m| m.ends_with("_r"))
+            .map(String::from)
+            .collect();
+        let crosses =
+            |m: &str, j: &str| ts[&format!("{m}_{j}_moment_nm")].iter().any(|&v| v != 0.0);
+        for j in joints.iter() {
+            // Summed MTU power of the muscles about the joint; transferred = the muscles'
+            // power at the joint minus that sum.
+            let summed: Vec<f64> = (0..t.len())
+                .map(|i| {
+                    muscles
+                        .iter()
+                        .filter(|m| crosses(m, j))
+                        .map(|m| ts[&format!("{m}_mtu_power_w")][i])
+                        .sum()
+                })
+                .collect();
+            let transferred: Vec<f64> = (0..t.len())
+                .map(|i| ts[&format!("{j}_muscle_power_w_r")][i] - summed[i])
+                .collect();
+            for i in 0..t.len() {
+                let scale = 1.0 + summed[i].abs();
+                assert!(
+                    (et[&format!("{j}_summed_mtu_power_w")][i] - summed[i]).abs() < 1e-9 * scale
+                );
+                assert!(
+                    (et[&format!("{j}_transferred_power_w")][i] - transferred[i]).abs()
+                        < 1e-9 * scale
+                );
+            }
+            let row = joints_table
+                .iter()
+                .find(|r| r[0] == model && r[1] == *j)
+                .unwrap_or_else(|| panic!("row {model} {j}"));
+            let cell = |c: usize| row[c].parse::<f64>().unwrap();
+            let joint_power = trapezoid(t, &ts[&format!("{j}_power_w_r")]);
+            assert!(
+                (cell(2) - joint_power).abs() <= 0.006,
+                "{model} {j} joint power"
+            );
+            assert!((cell(3) - trapezoid(t, &summed)).abs() <= 0.006);
+            let pos: Vec<f64> = transferred.iter().map(|v| v.max(0.0)).collect();
+            let neg: Vec<f64> = transferred.iter().map(|v| v.min(0.0)).collect();
+            assert!((cell(4) - trapezoid(t, &pos)).abs() <= 0.006);
+            assert!((cell(5) - trapezoid(t, &neg)).abs() <= 0.006);
+            assert!((cell(6) - trapezoid(t, &transferred)).abs() <= 0.006);
+        }
+        // Each biarticular muscle: its energy at both joints sums to its MTU work, and the
+        // directional transfers integrate to the table.
+        for m in muscles
+            .iter()
+            .filter(|m| joints.iter().filter(|j| crosses(m, j)).count() == 2)
+        {
+            let short = m.trim_end_matches("_r");
+            let row = muscles_table
+                .iter()
+                .find(|r| r[0] == model && r[1] == short)
+                .unwrap_or_else(|| panic!("row {model} {short}"));
+            let crossed: Vec<&str> = joints.iter().copied().filter(|j| crosses(m, j)).collect();
+            let (a, b) = (crossed[0], crossed[1]);
+            let at = |j: &str| -> Vec<f64> {
+                (0..t.len())
+                    .map(|i| {
+                        ts[&format!("{m}_{j}_moment_nm")][i]
+                            * ts[&format!("{j}_velocity_rad_s_r")][i]
+                    })
+                    .collect()
+            };
+            let (pa, pb) = (at(a), at(b));
+            let cell = |c: usize| row[c].parse::<f64>().unwrap();
+            assert!(
+                (cell(3) - trapezoid(t, &pa)).abs() <= 0.006,
+                "{model} {short} at {a}"
+            );
+            assert!((cell(4) - trapezoid(t, &pb)).abs() <= 0.006);
+            let mtu = trapezoid(t, &ts[&format!("{m}_mtu_power_w")]);
+            assert!((cell(5) - mtu).abs() <= 0.011, "{model} {short}: MTU work");
+            let a_to_b: Vec<f64> = (0..t.len())
+                .map(|i| {
+                    if pa[i] < 0.0 && pb[i] > 0.0 {
+                        pa[i].abs().min(pb[i])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let b_to_a: Vec<f64> = (0..t.len())
+                .map(|i| {
+                    if pb[i] < 0.0 && pa[i] > 0.0 {
+                        pb[i].abs().min(pa[i])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            assert!((cell(8) - trapezoid(t, &a_to_b)).abs() <= 0.006);
+            assert!((cell(9) - trapezoid(t, &b_to_a)).abs() <= 0.006);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
