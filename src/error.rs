@@ -57,9 +57,8 @@ impl ModelError {
     }
 }
 
-/// `?` from a typed error into a function whose error is still a `String` (the commands, and
-/// the layers not yet given their own error type): the error's message, which is what the
-/// command line prints after `error: `.
+/// `?` from a typed error into a function whose error is a `String` (the commands): the
+/// error's message, which is what the command line prints after `error: `.
 macro_rules! message_of {
     ($($t:ty),* $(,)?) => {
         $(impl From<$t> for String {

@@ -28,7 +28,7 @@ use crate::system::System;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GuessError {
-    /// The reference foot angle puts the foot out of reach at this (own) crank angle [rad].
+    /// The reference foot angle puts the foot out of reach at this (own) crank angle (rad).
     #[error(
         "the reference pedal angle puts the {} foot out of reach at crank angle {:.1} deg",
         .leg.name(),

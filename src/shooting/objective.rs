@@ -200,7 +200,7 @@ pub enum ShootingSimulationError {
 }
 
 impl ShootingSimulationError {
-    /// Simulated time at which it failed [s] (0 for the start state and invalid input).
+    /// Simulated time of the failure in seconds (0 for the start state and invalid input).
     pub fn time(&self) -> f64 {
         use crate::simulate::forward::SimulationError;
         use crate::simulate::integrator::IntegrationError;

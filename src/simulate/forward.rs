@@ -141,7 +141,7 @@ pub struct SimulationResult {
 #[non_exhaustive]
 pub enum ForwardError {
     /// Inverse kinematics has no solution: the leg cannot reach its pedal at this crank angle
-    /// and foot angle [rad].
+    /// and foot angle (rad).
     #[error(
         "the {} leg cannot reach its pedal (crank angle {:.1} deg, foot angle {:.1} deg)",
         .leg.name(),
