@@ -39,13 +39,9 @@ mod tests {
         }
     }
 
-    /// With muscles, passive moments and load off, total mechanical energy is conserved. Linear
-    /// joint springs (conservative, included in the energy) keep the legs in a pedaling
-    /// posture; without them the unforced leg straightens into the knee singularity.
-    #[test]
-    fn energy_is_conserved_without_forces() {
-        let sys = system();
-        let exc = Excitation::Blocks {
+    /// Every muscle at its minimum excitation over a 0.75 s period (no blocks).
+    fn resting_excitation() -> Excitation {
+        Excitation::Blocks {
             period: 0.75,
             blocks: vec![
                 Block {
@@ -56,7 +52,16 @@ mod tests {
                 18
             ],
             minimum: 0.01,
-        };
+        }
+    }
+
+    /// With muscles, passive moments and load off, total mechanical energy is conserved. Linear
+    /// joint springs (conservative, included in the energy) keep the legs in a pedaling
+    /// posture; without them the unforced leg straightens into the knee singularity.
+    #[test]
+    fn energy_is_conserved_without_forces() {
+        let sys = system();
+        let exc = resting_excitation();
         let tol = 1e-9;
         let springs = [
             (60.0, 60f64.to_radians()),
@@ -115,18 +120,7 @@ mod tests {
     #[test]
     fn inverse_dynamics_recovers_driving_moments() {
         let sys = system();
-        let exc = Excitation::Blocks {
-            period: 0.75,
-            blocks: vec![
-                Block {
-                    onset_deg: 0.0,
-                    offset_deg: 0.0,
-                    magnitude: 0.0
-                };
-                18
-            ],
-            minimum: 0.01,
-        };
+        let exc = resting_excitation();
         let springs = [
             (60.0, 60f64.to_radians()),
             (60.0, 70f64.to_radians()),
