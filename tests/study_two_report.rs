@@ -1,7 +1,8 @@
 //! `pedalopt study two` at a small mesh: the energy-transfer tables and figure exist, the
 //! time courses written beside the report follow from each run's `timeseries.csv` (recomputed
 //! here independently: a muscle crosses a joint where its moment column is not zero), and they
-//! integrate to the values in the report's tables.
+//! integrate to the values in the report's tables; the per-muscle comparison's pair rows and
+//! differences add up.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -182,5 +183,47 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
             assert!((cell(9) - trapezoid(t, &b_to_a)).abs() <= 0.006);
         }
     }
+    // Per-muscle comparison (metabolic energy, both legs): a split pair's row is the sum of
+    // its parts, and every bracket is the difference from the standard model's value.
+    let per_muscle = table(&report, "| muscle | standard | rect10 | hams10 | gast10 |");
+    let value = |cell: &str| -> f64 { cell.split(' ').next().unwrap().parse().unwrap() };
+    let mut pairs = 0;
+    for (i, r) in per_muscle.iter().enumerate() {
+        if r[0].contains('_') {
+            continue;
+        }
+        let standard = value(&r[1]);
+        for c in 2..=4 {
+            let v = value(&r[c]);
+            let delta: f64 = r[c]
+                .split('(')
+                .nth(1)
+                .unwrap()
+                .trim_end_matches(')')
+                .parse()
+                .unwrap();
+            assert!(
+                (delta - (v - standard)).abs() <= 0.011,
+                "{} column {c}",
+                r[0]
+            );
+            let parts: Vec<f64> = per_muscle[i + 1..]
+                .iter()
+                .take_while(|p| p[0].contains('_'))
+                .filter(|p| !p[c].is_empty())
+                .map(|p| value(&p[c]))
+                .collect();
+            if !parts.is_empty() {
+                assert_eq!(parts.len(), 2, "{}: a pair", r[0]);
+                assert!(
+                    (v - parts.iter().sum::<f64>()).abs() <= 0.011,
+                    "{} pair sum",
+                    r[0]
+                );
+                pairs += 1;
+            }
+        }
+    }
+    assert_eq!(pairs, 3, "RECT, HAMS and GAST pairs");
     let _ = std::fs::remove_dir_all(&out);
 }

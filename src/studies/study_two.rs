@@ -273,6 +273,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         }
         let _ = writeln!(md);
     }
+    per_muscle_comparison(&mut md, &runs, &muscle_lists);
     // Biarticular muscles.
     let _ = writeln!(
         md,
@@ -489,4 +490,88 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     } else {
         1
     })
+}
+
+/// Both legs' metabolic energy and CE work per muscle of every model beside the standard
+/// model's (the first run), with the difference; a muscle split into a uniarticular pair
+/// (`RECT_HIP` + `RECT_KNEE`) gets the pair's sum in the biarticular muscle's row and a row
+/// for each part (seed Table 7.2 and Fig. 7.3, which give these per muscle and per pair).
+fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec<String>]) {
+    let (Some(base), Some(base_names)) = (runs.first(), muscle_lists.first()) else {
+        return;
+    };
+    // Both legs' (metabolic energy, CE work +, −, net) summed over the given muscles; `None`
+    // when the model has none of them.
+    let both_legs = |r: &StudyRun, names: &[String]| -> Option<[f64; 4]> {
+        let mut out = [0.0; 4];
+        let mut found = false;
+        for n in names {
+            for leg in ["_r", "_l"] {
+                if let Some(m) = r.summary.revolution.muscles.get(&format!("{n}{leg}")) {
+                    found = true;
+                    out[0] += m.metabolic_energy_j;
+                    out[1] += m.ce_work_j.positive;
+                    out[2] += m.ce_work_j.negative;
+                    out[3] += m.ce_work_j.net;
+                }
+            }
+        }
+        found.then_some(out)
+    };
+    let members = |names: &[String], muscle: &str| -> Vec<String> {
+        names
+            .iter()
+            .filter(|n| *n == muscle || n.starts_with(&format!("{muscle}_")))
+            .cloned()
+            .collect()
+    };
+    let _ = writeln!(
+        md,
+        "## Per-muscle metabolic energy and CE work against the standard model (both legs, J per revolution)\n"
+    );
+    let _ = writeln!(
+        md,
+        "Each cell: the model's value and, in brackets, its difference from the standard model. A biarticular muscle replaced by a uniarticular pair shows the pair's sum in its row and each new muscle below it (seed Table 7.2, Fig. 7.3).\n"
+    );
+    let mut cols = vec!["muscle".to_string()];
+    cols.extend(runs.iter().map(|r| r.label.clone()));
+    for (title, pick) in [
+        ("Metabolic energy [J]", 0usize),
+        ("CE work + [J]", 1),
+        ("CE work − [J]", 2),
+        ("CE work net [J]", 3),
+    ] {
+        let _ = writeln!(md, "### {title}\n");
+        let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
+        let _ = writeln!(md, "{}", header(&refs));
+        for muscle in base_names {
+            let base_value = both_legs(base, std::slice::from_ref(muscle)).map(|v| v[pick]);
+            let mut cells = vec![muscle.clone()];
+            let mut parts: Vec<(String, Vec<String>)> = Vec::new();
+            for (k, (r, names)) in runs.iter().zip(muscle_lists).enumerate() {
+                let group = members(names, muscle);
+                let value = both_legs(r, &group).map(|v| v[pick]);
+                cells.push(match (value, base_value) {
+                    (Some(v), Some(b)) if k > 0 => format!("{v:.2} ({:+.2})", v - b),
+                    (Some(v), _) => format!("{v:.2}"),
+                    (None, _) => "–".into(),
+                });
+                if group.len() > 1 {
+                    for g in &group {
+                        let v = both_legs(r, std::slice::from_ref(g)).map(|v| v[pick]);
+                        let mut row_cells = vec!["".to_string(); runs.len()];
+                        row_cells[k] = v.map_or("–".into(), |v| format!("{v:.2}"));
+                        parts.push((format!("  {g}"), row_cells));
+                    }
+                }
+            }
+            let _ = writeln!(md, "{}", row(&cells));
+            for (name, rest) in parts {
+                let mut c = vec![name];
+                c.extend(rest);
+                let _ = writeln!(md, "{}", row(&c));
+            }
+        }
+        let _ = writeln!(md);
+    }
 }
