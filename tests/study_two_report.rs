@@ -225,5 +225,11 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
         }
     }
     assert_eq!(pairs, 3, "RECT, HAMS and GAST pairs");
+    // The four designs' RMSDs against the reference, one row each.
+    let rmsd = table(&report, "| model | ankle_moment | crank_torque");
+    assert_eq!(
+        rmsd.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(),
+        models
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

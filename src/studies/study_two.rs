@@ -274,6 +274,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         let _ = writeln!(md);
     }
     per_muscle_comparison(&mut md, &runs, &muscle_lists);
+    rmsd_section(&mut md, &runs);
     // Biarticular muscles.
     let _ = writeln!(
         md,
@@ -574,4 +575,36 @@ fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec
         }
         let _ = writeln!(md);
     }
+}
+
+/// Each model's RMSD against the tracking reference (between-subject SD units), channel by
+/// channel, as in the solve summary: how far each design's predicted pedaling is from the
+/// measured one.
+fn rmsd_section(md: &mut String, runs: &[StudyRun]) {
+    let Some(first) = runs.first() else {
+        return;
+    };
+    let channels: Vec<&String> = first.summary.rmsd_sd_units.keys().collect();
+    let _ = writeln!(
+        md,
+        "## RMSD against the reference (SD units; the channels of the solve summary)\n"
+    );
+    let mut cols: Vec<&str> = vec!["model"];
+    cols.extend(channels.iter().map(|c| c.as_str()));
+    cols.push("average of tracked channels");
+    let _ = writeln!(md, "{}", header(&cols));
+    for r in runs {
+        let mut cells = vec![r.label.clone()];
+        for c in &channels {
+            cells.push(
+                r.summary
+                    .rmsd_sd_units
+                    .get(*c)
+                    .map_or("–".into(), |v| format!("{v:.2}")),
+            );
+        }
+        cells.push(format!("{:.3}", r.summary.rmsd_average));
+        let _ = writeln!(md, "{}", row(&cells));
+    }
+    let _ = writeln!(md);
 }
