@@ -139,11 +139,8 @@ impl VelocityIndependent {
     /// [`evaluate`]'s `residual` and `d_residual[2]`.
     #[inline]
     fn residual(&self, v_norm: f64) -> (f64, f64) {
-        let fv = self.fv.eval1(v_norm, self.fiso, self.arel);
-        let fce = self.a * fv.f + self.damp * v_norm;
-        let fibre = fce + self.fpe;
-        let dfce_dv = self.a * fv.df_dv + self.damp;
-        (self.fse - fibre * self.cos_pen, -dfce_dv * self.cos_pen)
+        let (r, dr, _) = self.residual_with_curve(v_norm);
+        (r, dr)
     }
 
     /// [`VelocityIndependent::residual`] with the force–velocity evaluation it used.

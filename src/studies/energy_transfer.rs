@@ -29,6 +29,7 @@ use crate::system::System;
 use std::fmt::Write;
 use std::path::Path;
 
+/// The joints' names in `timeseries.csv` columns ([`Joint::name`], in [`Joint::ALL`] order).
 const JOINTS: [&str; 3] = ["hip", "knee", "ankle"];
 
 /// One model's energy-transfer time courses (right leg).
@@ -61,9 +62,7 @@ impl Transfer {
         let mut per_muscle = Vec::new();
         for mp in &sys.model.muscles {
             let name = format!("{}_r", mp.name);
-            let crossed: Vec<usize> = (0..3)
-                .filter(|&j| !mp.path.coefficients[j].is_empty())
-                .collect();
+            let crossed: Vec<usize> = (0..3).filter(|&j| mp.path.crosses(Joint::ALL[j])).collect();
             let mtu = col(&format!("{name}_mtu_power_w"))?;
             let mut at_joint = Vec::new();
             for &j in &crossed {
@@ -243,7 +242,7 @@ pub fn section(dir: &Path, transfers: &[Transfer]) -> Result<String, StudyError>
                 row(&[
                     t.label.clone(),
                     m.clone(),
-                    format!("{} / {}", Joint::ALL[a].name(), Joint::ALL[b].name()),
+                    format!("{na} / {nb}"),
                     format!("{at_a:.2}"),
                     format!("{at_b:.2}"),
                     format!("{:.2}", at_a + at_b),

@@ -92,6 +92,15 @@ pub struct Workers {
 }
 
 impl Workers {
+    /// How many solves run at once.
+    pub fn at_once(&self) -> usize {
+        if self.program.is_some() {
+            self.jobs.max(1)
+        } else {
+            1
+        }
+    }
+
     /// Solves in this process, one after the other.
     pub fn serial() -> Workers {
         Workers {
@@ -140,7 +149,7 @@ pub fn run_jobs(jobs: &[SolveJob], workers: &Workers) -> Result<Vec<StudyRun>, S
                 solve_job(job)?;
             }
         }
-        Some(program) => run_in_processes(program, jobs, workers.jobs.max(1))?,
+        Some(program) => run_in_processes(program, jobs, workers.at_once())?,
     }
     jobs.iter().map(|j| load_run(&j.dir, &j.label)).collect()
 }

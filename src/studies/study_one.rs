@@ -119,11 +119,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
         "study one: solving {} criteria (N = {}, {} at a time)",
         jobs.len(),
         o.nodes,
-        if o.workers.program.is_some() {
-            o.workers.jobs.max(1)
-        } else {
-            1
-        }
+        o.workers.at_once()
     );
     let runs = run_jobs(&jobs, &o.workers)?;
     // Annealing cross-check for ACT10.
