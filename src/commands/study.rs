@@ -56,6 +56,13 @@ pub struct StudyArgs {
     /// always use 3000).
     #[arg(long, default_value_t = crate::studies::report::STUDY_MAX_ITER)]
     pub criterion_max_iter: u32,
+    /// Study one: scan a parameter of a --criterion file's term, TERM.PARAM=V1,V2,... (TERM
+    /// a term kind or its 1-based position; PARAM exponent, weight or reference_moment), e.g.
+    /// stress.exponent=2,3,5,10; each point solved from its neighbour's optimum and reported
+    /// as curves of RMSD and metabolic power (an exponent keeps the term's normalisation,
+    /// weight × 0.3^(p0 − p)); repeatable.
+    #[arg(long)]
+    pub scan: Vec<crate::studies::scan::ScanSpec>,
 }
 
 /// `pedalopt study-worker` (hidden): one collocation solve of a study, run by the study in a
@@ -152,15 +159,17 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 reuse: args.reuse.clone(),
                 starts: args.starts,
                 criterion_max_iter: args.criterion_max_iter,
+                scans: args.scan.clone(),
             })?)
         }
         "two" => {
             if !args.criterion.is_empty()
+                || !args.scan.is_empty()
                 || args.only
                 || args.starts != 1
                 || args.criterion_max_iter != crate::studies::report::STUDY_MAX_ITER
             {
-                return Err("--criterion, --only, --reuse, --starts and --criterion-max-iter apply to study one only".into());
+                return Err("--criterion, --scan, --only, --reuse, --starts and --criterion-max-iter apply to study one only".into());
             }
             let models_dir = match &args.models_dir {
                 Some(d) => d.clone(),

@@ -5,6 +5,7 @@
 pub use crate::reference_moments;
 pub mod energy_transfer;
 pub mod report;
+pub mod scan;
 pub mod seed;
 pub mod starts;
 pub mod study_one;

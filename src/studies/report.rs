@@ -60,6 +60,8 @@ pub enum StudyError {
     /// The seed's numbers (`data/seed/results.toml`) cannot be read.
     #[error(transparent)]
     Seed(#[from] super::seed::SeedError),
+    #[error(transparent)]
+    Scan(#[from] super::scan::ScanError),
     #[error("--starts must be at least 1 (got {0})")]
     Starts(usize),
     /// `--only` without a criterion file to run.

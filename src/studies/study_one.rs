@@ -44,6 +44,8 @@ pub struct StudyOneOptions {
     /// Ipopt's iteration limit of the user's criteria (the built-in ones use
     /// [`STUDY_MAX_ITER`]).
     pub criterion_max_iter: u32,
+    /// Parameter scans of the user's criteria (`studies::scan`).
+    pub scans: Vec<super::scan::ScanSpec>,
 }
 
 /// RMSD channels of the seed's Table 6.2, in order.
@@ -236,6 +238,111 @@ fn load_user_criteria(
     Ok(out)
 }
 
+/// Folder of the scan points' criterion files in the study directory.
+pub const SCAN_DIR: &str = "scan";
+
+/// The scans of the user's criteria, every point's criterion checked (it builds, against the
+/// reference data too) and its label free, before any work.
+fn plan_scans(
+    o: &StudyOneOptions,
+    sys: &crate::system::System,
+    user: &[(PathBuf, CriterionConfig)],
+    built_in: &[String],
+) -> Result<Vec<super::scan::Scan>, StudyError> {
+    if o.scans.is_empty() {
+        return Ok(Vec::new());
+    }
+    if user.is_empty() {
+        return Err(super::scan::ScanError::WithoutCriterion.into());
+    }
+    let criteria: Vec<&CriterionConfig> = user.iter().map(|(_, c)| c).collect();
+    let scans = super::scan::plan_scans(&o.scans, &criteria)?;
+    let reference = crate::reference_moments::reference_with_moments(sys)?;
+    let lookup = |name: &str| crate::criteria::tracked_channel(&reference, name);
+    let mut taken: Vec<String> = built_in.to_vec();
+    taken.extend(user.iter().map(|(_, c)| c.name.clone()));
+    for scan in &scans {
+        for p in &scan.points {
+            p.criterion.build(Some(&lookup)).map_err(|e| {
+                crate::criteria::CriterionError::InFile {
+                    origin: format!("--scan {} point {}", scan.spec.text, p.label),
+                    source: Box::new(e),
+                }
+            })?;
+            if taken.iter().any(|t| t.eq_ignore_ascii_case(&p.label)) {
+                return Err(super::scan::ScanError::LabelTaken {
+                    text: scan.spec.text.clone(),
+                    label: p.label.clone(),
+                }
+                .into());
+            }
+            taken.push(p.label.clone());
+        }
+    }
+    Ok(scans)
+}
+
+/// Solve the scans' points in `work`: point k from point k − 1's optimum (the last converged
+/// point before it; the first point from its base criterion's best start), the k-th points of
+/// all scans at once. Returns each point's start, for the report.
+fn solve_scans(
+    o: &StudyOneOptions,
+    work: &Path,
+    scans: &[super::scan::Scan],
+    rows: &[Row],
+) -> Result<Vec<Vec<String>>, StudyError> {
+    let mut last: Vec<Option<(String, PathBuf)>> = scans
+        .iter()
+        .map(|s| {
+            rows.iter()
+                .find(|r| r.run.label == s.base && !r.failed())
+                .map(|r| (s.base.clone(), r.starts.best_dir(&work.join(&s.base))))
+        })
+        .collect();
+    let mut starts: Vec<Vec<String>> = vec![Vec::new(); scans.len()];
+    let longest = scans.iter().map(|s| s.points.len()).max().unwrap_or(0);
+    for k in 0..longest {
+        let mut jobs = Vec::new();
+        let mut which = Vec::new();
+        for (i, scan) in scans.iter().enumerate() {
+            let Some(point) = scan.points.get(k) else {
+                continue;
+            };
+            let (guess, from) = match &last[i] {
+                Some((label, dir)) => (JobGuess::Solution(dir.clone()), label.clone()),
+                None => (JobGuess::Default, "default guess".to_string()),
+            };
+            starts[i].push(from);
+            jobs.push(SolveJob {
+                label: point.label.clone(),
+                model: o.model.clone(),
+                criterion: point.label.clone(),
+                exponent: None,
+                criterion_file: Some(work.join(SCAN_DIR).join(format!("{}.toml", point.label))),
+                intervals: o.nodes,
+                dir: work.join(&point.label),
+                guess,
+                max_iter: o.criterion_max_iter,
+            });
+            which.push(i);
+        }
+        eprintln!(
+            "study one: parameter scans, point {} of {longest} ({} solve{})",
+            k + 1,
+            jobs.len(),
+            if jobs.len() == 1 { "" } else { "s" }
+        );
+        run_jobs(&jobs, &o.workers)?;
+        for (job, i) in jobs.iter().zip(which) {
+            let summary: SolveSummary = crate::io::json::read_json(job.dir.join("summary.json"))?;
+            if summary.converged {
+                last[i] = Some((job.label.clone(), job.dir.clone()));
+            }
+        }
+    }
+    Ok(starts)
+}
+
 /// Copy a directory tree.
 fn copy_dir(from: &Path, to: &Path) -> Result<(), StudyError> {
     let err = |source| StudyError::Copy {
@@ -302,6 +409,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
     let built_in_labels: Vec<String> = built_in.iter().map(|b| b.0.clone()).collect();
     // Every criterion file is checked before anything is written or solved.
     let user = load_user_criteria(&o.criteria, &sys, &built_in_labels)?;
+    let scans = plan_scans(o, &sys, &user, &built_in_labels)?;
     let settings = StudySettings {
         tool: crate::commands::tool_version(),
         model_hash: crate::io::result_dir::hash_file(&o.model)?,
@@ -370,6 +478,17 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
     let result_dir =
         crate::io::result_dir::ResultDir::prepare(&o.out, o.force || in_place, "--out")?;
     let work = result_dir.path().to_path_buf();
+    for point in scans.iter().flat_map(|s| &s.points) {
+        let dir = work.join(SCAN_DIR);
+        std::fs::create_dir_all(&dir).map_err(|source| StudyError::Write {
+            path: dir.clone(),
+            source,
+        })?;
+        let path = dir.join(format!("{}.toml", point.label));
+        let text = toml::to_string(&point.criterion)
+            .map_err(|e| StudyError::Command(format!("{}: {e}", path.display())))?;
+        std::fs::write(&path, text).map_err(|source| StudyError::Write { path, source })?;
+    }
     let mut entries: Vec<Entry> = built_in
         .iter()
         .map(|(label, name, p)| Entry {
@@ -494,6 +613,9 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
             file: e.file.clone(),
         });
     }
+    // Parameter scans: point k starts from point k − 1's optimum (the first from its base
+    // criterion's best start), the k-th points of all scans at once.
+    let scan_starts = solve_scans(o, &work, &scans, &rows)?;
     // Annealing cross-checks: ACT10 (unless copied from the stored study) and each user
     // criterion.
     let mut cross = Vec::new();
@@ -563,6 +685,35 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
     )?;
     md.push_str("\n## Overlay figures\n\n");
     md.push_str(&overlay_note);
+    if !scans.is_empty() {
+        md.push_str("\n## Criterion parameter scans\n\n");
+        for (scan, starts) in scans.iter().zip(&scan_starts) {
+            let summaries = scan
+                .points
+                .iter()
+                .map(|p| {
+                    crate::io::json::read_json::<SolveSummary>(
+                        work.join(&p.label).join("summary.json"),
+                    )
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let points: Vec<super::scan::ScannedPoint<'_>> = scan
+                .points
+                .iter()
+                .zip(&summaries)
+                .zip(starts)
+                .map(|((p, summary), start)| super::scan::ScannedPoint {
+                    value: p.value,
+                    label: &p.label,
+                    summary,
+                    start: start.clone(),
+                })
+                .collect();
+            let chart = format!("scan_{}_{}.svg", scan.base, scan.spec.parameter.name());
+            super::scan::chart(&work.join(&chart), scan, &points)?;
+            md.push_str(&super::scan::section(scan, &points, &chart));
+        }
+    }
     std::fs::write(work.join("report.md"), md).map_err(StudyError::WriteReport)?;
     let manifest = StudyManifest {
         format_version: 1,
@@ -592,6 +743,22 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
                         .map(|s| crate::io::result_dir::absolute(&s.0).display().to_string()),
                 })
             })
+            .chain(scans.iter().flat_map(|s| &s.points).map(|p| {
+                let file = work.join(SCAN_DIR).join(format!("{}.toml", p.label));
+                Ok(ManifestCriterion {
+                    label: p.label.clone(),
+                    file: Some(
+                        crate::io::result_dir::absolute(&o.out)
+                            .join(SCAN_DIR)
+                            .join(format!("{}.toml", p.label))
+                            .display()
+                            .to_string(),
+                    ),
+                    file_hash: Some(crate::io::result_dir::hash_file(&file)?),
+                    max_iter: o.criterion_max_iter,
+                    reused_from: None,
+                })
+            }))
             .collect::<Result<Vec<_>, StudyError>>()?,
     };
     crate::io::json::write_json_pretty(work.join(MANIFEST_FILE), &manifest)?;
@@ -751,6 +918,9 @@ fn command_line(o: &StudyOneOptions) -> String {
     }
     if o.criterion_max_iter != STUDY_MAX_ITER {
         let _ = write!(c, " --criterion-max-iter {}", o.criterion_max_iter);
+    }
+    for s in &o.scans {
+        let _ = write!(c, " --scan {}", s.text);
     }
     c
 }
