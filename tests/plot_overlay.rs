@@ -2,25 +2,17 @@
 //! its legend entry in every panel and the reference band where the reference has the channel;
 //! bad input is refused by name before anything is written.
 
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn pedalopt(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .expect("run pedalopt")
+    support::cli::pedalopt(args)
 }
 
 fn ok(args: &[&std::ffi::OsStr]) {
-    let out = pedalopt(args);
-    assert!(
-        out.status.success(),
-        "{:?} failed: {}",
-        args,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::cli::pedalopt_ok(args);
 }
 
 fn os(s: &str) -> &std::ffi::OsStr {

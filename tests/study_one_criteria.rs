@@ -6,9 +6,13 @@
 //! and field before anything is solved or written; a criterion whose starts all fail is a
 //! FAILED row with its Ipopt status and the study still completes.
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+use support::cli::{pedalopt, stderr};
+use support::markdown::table;
 
 const EXAMPLE: &str = "examples/criteria/stress3_smooth.toml";
 const LABEL: &str = "STRESS3-SMOOTH";
@@ -34,37 +38,13 @@ const BUILT_IN: [&str; 10] = [
 ];
 
 fn study(args: &[&str], out: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .args(["study", "one", "--nodes", "6", "--anneal-evaluations", "1"])
-        .args(["--jobs", "2"])
-        .args(args)
-        .arg("--out")
-        .arg(out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-/// The rows of the Markdown table whose header line starts with `head`, split into trimmed
-/// cells (without the empty cells outside the outer bars).
-fn table(report: &str, head: &str) -> Vec<Vec<String>> {
-    let lines: Vec<&str> = report.lines().collect();
-    let start = lines
-        .iter()
-        .position(|l| l.starts_with(head))
-        .unwrap_or_else(|| panic!("no table {head:?} in the report"));
-    lines[start + 2..]
-        .iter()
-        .take_while(|l| l.starts_with('|'))
-        .map(|l| {
-            let cells: Vec<String> = l.split('|').map(|c| c.trim().to_string()).collect();
-            cells[1..cells.len() - 1].to_vec()
-        })
-        .collect()
+    let fixed = ["study", "one", "--nodes", "6", "--anneal-evaluations", "1"];
+    let fixed = fixed.iter().chain(&["--jobs", "2"]).chain(args);
+    pedalopt(
+        fixed
+            .map(std::ffi::OsStr::new)
+            .chain([std::ffi::OsStr::new("--out"), out.as_os_str()]),
+    )
 }
 
 fn ranking(report: &str) -> Vec<Vec<String>> {
@@ -174,6 +154,37 @@ fn bad_criterion_files_are_refused_before_any_work() {
     let run = study(&["--only", "--criterion", EXAMPLE], &out);
     assert!(
         stderr(&run).contains("has no study.json"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!out.exists());
+    // Parameter scans that cannot run are refused before any work, naming the argument.
+    for (scan, needle) in [
+        ("stress.power=2,3", "unknown parameter \"power\""),
+        ("stress.exponent=2", "at least two values"),
+        (
+            "activation.exponent=2,3",
+            "no --criterion file has this term",
+        ),
+        (
+            "passive_moments.exponent=2,3",
+            "term 3 (passive_moments) of criterion STRESS3-SMOOTH has no exponent",
+        ),
+        ("stress.exponent=2,1000", "exponent"),
+    ] {
+        let run = study(&["--criterion", EXAMPLE, "--scan", scan], &out);
+        let err = stderr(&run);
+        assert!(!run.status.success(), "{scan}: {err}");
+        assert!(err.contains(needle), "{scan}: {err}");
+        assert!(
+            !err.contains("solving"),
+            "{scan}: solved before refusing: {err}"
+        );
+        assert!(!out.exists(), "{scan}: {} was created", out.display());
+    }
+    let run = study(&["--scan", "stress.exponent=2,3"], &out);
+    assert!(
+        stderr(&run).contains("give --criterion FILE"),
         "{}",
         stderr(&run)
     );
@@ -294,13 +305,21 @@ fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
 
     // --only with another setting is refused, naming it, and leaves the study as it was.
     let stored = read(&out.join("report.md"));
-    let other = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .args(["study", "one", "--nodes", "7", "--anneal-evaluations", "1"])
-        .args(["--criterion", EXAMPLE, "--starts", "3", "--only", "--out"])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let other = pedalopt([
+        "study",
+        "one",
+        "--nodes",
+        "7",
+        "--anneal-evaluations",
+        "1",
+        "--criterion",
+        EXAMPLE,
+        "--starts",
+        "3",
+        "--only",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let err = stderr(&other);
     assert!(!other.status.success());
     assert!(err.contains("nodes: stored 6, this run 7"), "{err}");
@@ -371,6 +390,87 @@ fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
     let stored_rows = ranking(&stored);
     for r in &rows[..6] {
         assert!(stored_rows.iter().any(|s| s[1..] == r[1..]), "{r:?}");
+    }
+
+    // A parameter scan of the user's criterion's stress exponent: one row per value, each
+    // point started from its neighbour's optimum (the first from the criterion's own), its
+    // criterion file written into the study with the normalised weight, a chart, and the
+    // points in study.json. The exponent-3 point is the file's own criterion, so, started
+    // from a neighbour's optimum, it reaches the criterion's objective.
+    let scanned = base.join("scanned");
+    let run = study(
+        &[
+            "--criterion",
+            EXAMPLE,
+            "--starts",
+            "3",
+            "--only",
+            "--reuse",
+            out.to_str().unwrap(),
+            "--scan",
+            "stress.exponent=2,3,5",
+        ],
+        &scanned,
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let report = read(&scanned.join("report.md"));
+    assert!(report.contains("## Criterion parameter scans"), "{report}");
+    assert!(report.contains("--scan stress.exponent=2,3,5"), "{report}");
+    let scan = table(&report, "| exponent | label | started from |");
+    let labels: Vec<&str> = scan.iter().map(|r| r[1].as_str()).collect();
+    let expected: Vec<String> = ["2", "3", "5"]
+        .iter()
+        .map(|v| format!("{LABEL}_exponent{v}"))
+        .collect();
+    assert_eq!(labels, expected);
+    assert_eq!(scan[0][2], LABEL);
+    assert_eq!(scan[1][2], expected[0]);
+    assert_eq!(scan[2][2], expected[1]);
+    let base_summary: serde_json::Value =
+        serde_json::from_str(&read(&scanned.join(LABEL).join("summary.json"))).unwrap();
+    let example: toml::Value =
+        toml::from_str(&read(&Path::new(env!("CARGO_MANIFEST_DIR")).join(EXAMPLE))).unwrap();
+    let base_weight = example["term"][0]["weight"].as_float().unwrap();
+    assert_eq!(example["term"][0]["exponent"].as_integer(), Some(3));
+    for (r, p) in scan.iter().zip([2.0, 3.0, 5.0]) {
+        assert_eq!(r[3], "optimal", "{r:?}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&read(&scanned.join(&r[1]).join("summary.json"))).unwrap();
+        assert_eq!(summary["criterion"], r[1].as_str());
+        let objective = summary["objective"].as_f64().unwrap();
+        assert_eq!(r[5], format!("{objective:.6e}"));
+        let avg = table_average(&scanned.join(&r[1]).join("summary.json"));
+        assert_eq!(r[6], format!("{avg:.3}"));
+        let file: toml::Value =
+            toml::from_str(&read(&scanned.join("scan").join(format!("{}.toml", r[1])))).unwrap();
+        let term = &file["term"][0];
+        assert_eq!(term["exponent"].as_float(), Some(p));
+        let w = term["weight"].as_float().unwrap();
+        let want = base_weight * 0.3f64.powf(3.0 - p);
+        assert!(
+            (w - want).abs() <= 1e-12 * want,
+            "{p}: weight {w}, want {want}"
+        );
+        if p == 3.0 {
+            let own = base_summary["objective"].as_f64().unwrap();
+            assert!(
+                (objective - own).abs() <= 1e-6 * own,
+                "exponent 3 point {objective} vs the criterion's optimum {own}"
+            );
+        }
+    }
+    let svg = read(&scanned.join(format!("scan_{LABEL}_exponent.svg")));
+    assert!(svg.contains("<svg") && svg.contains("metabolic power"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(&scanned.join("study.json"))).unwrap();
+    let listed: Vec<&str> = manifest["criteria"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["label"].as_str().unwrap())
+        .collect();
+    for l in &expected {
+        assert!(listed.contains(&l.as_str()), "{listed:?}");
     }
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -3,33 +3,24 @@
 //! the channels above 2 SD; the stored seed values include the TRACKING pedal angle (0.73 SD,
 //! the seed's Fig. 6.1); the ranked criteria are drawn in one set of overlay figures.
 
-use std::path::Path;
-use std::process::Command;
+mod support;
+
+use support::cli::pedalopt_ok;
 
 #[test]
 fn study_one_acceptance_column_follows_the_row() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("pedalopt_study_one_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let status = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .args([
-            "study",
-            "one",
-            "--nodes",
-            "6",
-            "--anneal-evaluations",
-            "0",
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    pedalopt_ok([
+        "study",
+        "one",
+        "--nodes",
+        "6",
+        "--anneal-evaluations",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     let lines: Vec<&str> = report.lines().collect();
     let head = lines

@@ -5,9 +5,12 @@
 //! differences add up; the seed's figures (Figs. 7.1, 7.6, 7.7, 7.9) are drawn and every per-muscle
 //! number of `data/seed/results.toml` stands beside ours, recomputed from each `summary.json`.
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
+use support::cli::pedalopt_ok;
+use support::markdown::table;
 
 fn read_csv(path: &Path) -> BTreeMap<String, Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
@@ -28,41 +31,18 @@ fn trapezoid(t: &[f64], y: &[f64]) -> f64 {
         .sum()
 }
 
-/// The rows of the Markdown table whose header starts with `head`, as cells.
-fn table(report: &str, head: &str) -> Vec<Vec<String>> {
-    let lines: Vec<&str> = report.lines().collect();
-    let start = lines
-        .iter()
-        .position(|l| l.starts_with(head))
-        .unwrap_or_else(|| panic!("no table {head}"));
-    lines[start + 2..]
-        .iter()
-        .take_while(|l| l.starts_with('|'))
-        .map(|l| {
-            l.trim_matches('|')
-                .split('|')
-                .map(|c| c.trim().to_string())
-                .collect()
-        })
-        .collect()
-}
-
 #[test]
 fn energy_transfer_tables_figure_and_time_courses_agree() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("pedalopt_study_two_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let run = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .args(["study", "two", "--nodes", "6", "--out"])
-        .arg(&out)
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    pedalopt_ok([
+        "study",
+        "two",
+        "--nodes",
+        "6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let models = ["standard", "rect10", "hams10", "gast10"];
     for f in [
         "report.md",

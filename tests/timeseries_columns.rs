@@ -2,8 +2,10 @@
 //! power columns balance: per muscle MTU = CE + PE + SEE power, and per leg the muscles'
 //! joint powers sum to their MTU powers (a biarticular muscle's power split over its joints).
 
+mod support;
+
 use std::path::Path;
-use std::process::Command;
+use support::cli::pedalopt_ok;
 
 fn documented_patterns(doc: &str) -> Vec<String> {
     // The first cell of every table row: one or more `name` patterns.
@@ -44,18 +46,17 @@ fn columns_are_the_documented_ones_and_powers_balance() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("pedalopt_timeseries_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let run = Command::new(env!("CARGO_BIN_EXE_pedalopt"))
-        .args(["solve", "models/standard.toml", "--criterion", "ACT"])
-        .args(["--nodes", "8", "--quiet", "--out"])
-        .arg(&out)
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    pedalopt_ok([
+        "solve",
+        "models/standard.toml",
+        "--criterion",
+        "ACT",
+        "--nodes",
+        "8",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -1,10 +1,13 @@
 //! Test-only code shared by the integration tests that need it (`mod support;`) and by
 //! `benches/collocation.rs` (through `#[path]`): small optimal control problems with known
-//! answers, and a column-coloured finite-difference Jacobian to compare the hand-derived one
-//! against. Neither is part of the library: the solve path never uses finite differences.
+//! answers, a column-coloured finite-difference Jacobian to compare the hand-derived one
+//! against (neither is part of the library: the solve path never uses finite differences),
+//! running the binary (`cli`) and reading a report's Markdown tables (`markdown`).
 
 // Each test binary uses only part of this.
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod fd_jacobian;
+pub mod markdown;
 pub mod test_problems;
