@@ -217,6 +217,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
         models
     );
     seed_items(&out, &report, &models);
+    realism_gate(&out, &report, &models);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -225,6 +226,77 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
 /// pedal-force vectors (Fig. 7.9), the split muscles' parts in the timing and activation
 /// charts (Figs. 7.6, 7.7) and the peak-activation table, and every per-muscle number of the
 /// seed file beside ours, recomputed here from each model's `summary.json`.
+/// The realism gate: each design's TRACKING change and its mean strength along the standard
+/// model's TRACKING trajectory, recomputed here from the gate's result files and the model
+/// files, and its verdict following from the tolerances (10 %, ±5 %), in the gate's table and
+/// in the metabolic table.
+fn realism_gate(out: &Path, report: &str, models: &[&str]) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gate = table(report, "| design | TRACKING objective |");
+    assert_eq!(gate.len(), models.len(), "{gate:?}");
+    let objective = |m: &str| {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("gate").join(m).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["criterion"], "TRACKING");
+        s["objective"].as_f64().unwrap()
+    };
+    let ts = read_csv(&out.join("gate").join(models[0]).join("timeseries.csv"));
+    // Every point of the solution once: the last row closes the revolution (crank at 360°).
+    let rows = ts["hip_angle_deg_r"].len();
+    assert_eq!(
+        ts["crank_angle_deg"][rows - 1] - ts["crank_angle_deg"][0],
+        360.0
+    );
+    let postures: Vec<[f64; 3]> = (0..rows - 1)
+        .map(|i| {
+            [
+                ts["hip_angle_deg_r"][i].to_radians(),
+                ts["knee_angle_deg_r"][i].to_radians(),
+                ts["ankle_angle_deg_r"][i].to_radians(),
+            ]
+        })
+        .collect();
+    let strength = |m: &str| {
+        let model =
+            pedalopt::model::Model::load(&root.join("models").join(format!("{m}.toml"))).unwrap();
+        let sys = pedalopt::system::System::new(model);
+        let mut sum = [0.0; 6];
+        for b in &postures {
+            let s = pedalopt::strength::joint_strength(&sys, b);
+            for k in 0..6 {
+                sum[k] += s[k / 2][k % 2].abs();
+            }
+        }
+        sum.map(|x| x / postures.len() as f64)
+    };
+    let standard = strength(models[0]);
+    let metabolic = table(report, "| model | whole-body metabolic power [W] |");
+    for (row, m) in gate.iter().zip(models).skip(1) {
+        assert_eq!(row[0], *m);
+        let change = objective(m) / objective(models[0]) - 1.0;
+        assert_eq!(row[2], format!("{:+.1} %", 100.0 * change), "{row:?}");
+        let mine = strength(m);
+        let mut ok = change.abs() <= 0.10;
+        for k in 0..6 {
+            let d = mine[k] / standard[k] - 1.0;
+            assert_eq!(
+                row[3 + k],
+                format!("{:.1} N m ({:+.1} %)", mine[k], 100.0 * d),
+                "{m}: {row:?}"
+            );
+            ok &= d.abs() <= 0.05;
+        }
+        assert_eq!(row[9], if ok { "passed" } else { "**failed**" }, "{row:?}");
+        let verdict = &metabolic.iter().find(|r| r[0] == *m).unwrap()[9];
+        assert_eq!(verdict.starts_with("passed"), ok, "{m}: {verdict}");
+        if !ok {
+            assert!(verdict.starts_with("**failed** ("), "{m}: {verdict}");
+        }
+    }
+}
+
 fn seed_items(out: &Path, report: &str, models: &[&str]) {
     let svg = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
     assert!(svg("kinematics_kinetics.svg").contains("reference mean ± SD"));

@@ -4,6 +4,7 @@
 
 pub use crate::reference_moments;
 pub mod energy_transfer;
+pub mod gate;
 pub mod report;
 pub mod scan;
 pub mod seed;

@@ -1,7 +1,8 @@
 //! Study Two (seed Ch. 7): the standard model and the three 10-muscle designs under ACT
 //! (p = 10): metabolic cost, per-muscle energetics, CE work, energy transfer of the biarticular
 //! muscles, matching-torque shares, force effectiveness, kinematics and kinetics, with the
-//! seed's values side by side.
+//! seed's values side by side; and, before the designs' costs are compared, the realism gate
+//! (`super::gate`: each model's TRACKING optimum, in `gate/<model>/`).
 
 use super::report::{
     PanelMembers, SolveJob, StudyError, StudyRun, Workers, activation_chart_grouped,
@@ -85,6 +86,57 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         o.nodes
     );
     let runs: Vec<StudyRun> = run_jobs(&jobs, &o.workers)?;
+    // The realism gate (src/studies/gate.rs): every model's TRACKING optimum, and the mean
+    // strength along the first (standard) model's.
+    let gate_dir = work.join("gate");
+    std::fs::create_dir_all(&gate_dir).map_err(|source| StudyError::Write {
+        path: gate_dir.clone(),
+        source,
+    })?;
+    let gate_jobs: Vec<SolveJob> = o
+        .models
+        .iter()
+        .map(|(label, path)| {
+            SolveJob::preset(
+                format!("{label} TRACKING"),
+                path.clone(),
+                "TRACKING",
+                None,
+                o.nodes,
+                gate_dir.join(label),
+            )
+        })
+        .collect();
+    eprintln!(
+        "study two: solving TRACKING on {} models for the realism gate",
+        gate_jobs.len()
+    );
+    let gate_runs: Vec<StudyRun> = run_jobs(&gate_jobs, &o.workers)?;
+    let trajectory_dir = gate_dir.join(&o.models[0].0);
+    let (crank, hip) = read_series(&trajectory_dir, "hip_angle_deg_r")?;
+    let (_, knee) = read_series(&trajectory_dir, "knee_angle_deg_r")?;
+    let (_, ankle) = read_series(&trajectory_dir, "ankle_angle_deg_r")?;
+    // The solution's points, without the closing row of the periodic revolution (crank at
+    // 360°, the first point again).
+    let closing = crank.len() > 1 && crank[crank.len() - 1] - crank[0] >= 360.0 - 1e-6;
+    let postures: Vec<[f64; 3]> = (0..hip.len() - usize::from(closing))
+        .map(|i| [hip[i], knee[i], ankle[i]])
+        .collect();
+    let strengths: Vec<crate::strength::JointStrength> = systems
+        .iter()
+        .map(|sys| super::gate::mean_strength(sys, &postures))
+        .collect();
+    let gate: Vec<super::gate::GateResult> = (1..o.models.len())
+        .map(|i| {
+            super::gate::GateResult::new(
+                &o.models[i].0,
+                (&gate_runs[0].summary).into(),
+                (&gate_runs[i].summary).into(),
+                &strengths[0],
+                &strengths[i],
+            )
+        })
+        .collect();
     // The seed's numbers: data/seed/results.toml (src/studies/seed.rs).
     let seed = &super::seed::results()?.study_two;
     let base = runs[0].summary.metabolic_power_w;
@@ -115,7 +167,8 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             "seed Δ",
             "force effectiveness IE (right / left)",
             "seed IE",
-            "gross efficiency"
+            "gross efficiency",
+            "realism gate"
         ])
     );
     for r in &runs {
@@ -143,6 +196,9 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                 ),
                 sie.map(|x| format!("{x:.1} %")).unwrap_or("–".into()),
                 format!("{:.1} %", 100.0 * s.revolution.gross_efficiency),
+                gate.iter()
+                    .find(|g| g.label == r.label)
+                    .map_or("(reference)".to_string(), |g| g.verdict()),
             ])
         );
     }
@@ -158,6 +214,13 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         ie.location,
         ie.page()
     );
+    md.push_str(&super::gate::section(
+        &runs[0].label,
+        &gate_runs[0].summary,
+        &strengths[0],
+        postures.len(),
+        &gate,
+    ));
     // Work.
     let _ = writeln!(md, "## CE work and energy accounting (per revolution)\n");
     let _ = writeln!(
