@@ -62,7 +62,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     assert_eq!(joints_table.len(), 3 * models.len());
     let joints = ["hip", "knee", "ankle"];
     for model in models {
-        let ts = read_csv(&out.join(model).join("timeseries.csv"));
+        let ts = read_csv(&best_start(&out, model).join("timeseries.csv"));
         let et = read_csv(&out.join(format!("energy_transfer_{model}.csv")));
         let t = &ts["time_s"];
         assert_eq!(&et["time_s"], t);
@@ -218,6 +218,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     );
     seed_items(&out, &report, &models);
     realism_gate(&out, &report, &models);
+    starts(&out, &report, &models);
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -297,6 +298,92 @@ fn realism_gate(out: &Path, report: &str, models: &[&str]) {
     }
 }
 
+/// The folder of a model's best ACT10 start (its `starts.json`), whose run the report uses.
+fn best_start(out: &Path, model: &str) -> std::path::PathBuf {
+    let starts: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join(model).join("starts.json")).unwrap(),
+    )
+    .unwrap();
+    let best = starts["best"].as_u64().unwrap() as usize;
+    let folder = starts["starts"][best - 1]["folder"].as_str().unwrap();
+    out.join(model).join(folder)
+}
+
+/// Five ACT10 starts per model (default, the model's TRACKING optimum, three perturbed), each
+/// in its folder; the best is the converged start of lowest objective and is the model's run
+/// in the report; the verdict follows from the metabolic spreads over the starts.
+fn starts(out: &Path, report: &str, models: &[&str]) {
+    let rows = table(report, "| model | start | from |");
+    assert_eq!(rows.len(), 5 * models.len(), "{rows:?}");
+    let metabolic = table(report, "| model | whole-body metabolic power [W] |");
+    let mut spread = Vec::new();
+    let mut best_power = Vec::new();
+    for m in models {
+        let mine: Vec<&Vec<String>> = rows.iter().filter(|r| r[0] == *m).collect();
+        assert_eq!(mine.len(), 5, "{m}");
+        assert_eq!(mine[0][2], "default");
+        assert_eq!(mine[1][2], "optimum of TRACKING");
+        assert!(
+            mine[2..]
+                .iter()
+                .all(|r| r[2].starts_with("perturbed (seed "))
+        );
+        let starts: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(m).join("starts.json")).unwrap(),
+        )
+        .unwrap();
+        let records = starts["starts"].as_array().unwrap();
+        assert_eq!(records.len(), 5);
+        let converged: Vec<&serde_json::Value> = records
+            .iter()
+            .filter(|r| r["converged"].as_bool().unwrap())
+            .collect();
+        let lowest = converged
+            .iter()
+            .map(|r| r["objective"].as_f64().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        let best = starts["best"].as_u64().unwrap() as usize;
+        let best_record = &records[best - 1];
+        assert!(best_record["objective"].as_f64().unwrap() <= lowest * (1.0 + 1e-9));
+        assert_eq!(mine[best - 1][7], "yes", "{m}");
+        let folder = out.join(m).join(best_record["folder"].as_str().unwrap());
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
+                .unwrap();
+        let power = summary["metabolic_power_w"].as_f64().unwrap();
+        let row = metabolic.iter().find(|r| r[0] == *m).unwrap();
+        assert_eq!(
+            row[1],
+            format!("{power:.1}"),
+            "{m}: the report's run is not the best start"
+        );
+        let powers: Vec<f64> = converged
+            .iter()
+            .map(|r| r["metabolic_power_w"].as_f64().unwrap())
+            .collect();
+        let max = powers.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = powers.iter().copied().fold(f64::INFINITY, f64::min);
+        spread.push(max - min);
+        best_power.push(power);
+    }
+    for (k, m) in models.iter().enumerate().skip(1) {
+        let verdict = &metabolic.iter().find(|r| r[0] == *m).unwrap()[10];
+        let delta = best_power[k] - best_power[0];
+        let detectable = delta.abs() > 2.0 * (spread[0] + spread[k]);
+        let word = if !detectable {
+            "no detectable difference"
+        } else if delta > 0.0 {
+            "costlier"
+        } else {
+            "cheaper"
+        };
+        assert!(
+            verdict.starts_with(word),
+            "{m}: {verdict} (Δ {delta}, spreads {spread:?})"
+        );
+    }
+}
+
 fn seed_items(out: &Path, report: &str, models: &[&str]) {
     let svg = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
     assert!(svg("kinematics_kinetics.svg").contains("reference mean ± SD"));
@@ -332,7 +419,7 @@ fn seed_items(out: &Path, report: &str, models: &[&str]) {
     let summaries: BTreeMap<&str, serde_json::Value> = models
         .iter()
         .map(|m| {
-            let text = std::fs::read_to_string(out.join(m).join("summary.json")).unwrap();
+            let text = std::fs::read_to_string(best_start(out, m).join("summary.json")).unwrap();
             (*m, serde_json::from_str(&text).unwrap())
         })
         .collect();

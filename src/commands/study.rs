@@ -47,11 +47,14 @@ pub struct StudyArgs {
     /// Study one, with --only: the stored study to take the built-in criteria's results from.
     #[arg(long, requires = "only")]
     pub reuse: Option<PathBuf>,
-    /// Study one: starts per criterion (1: the default guess; more: also other criteria's
-    /// optima and perturbed default guesses, seeded by --seed); the report lists their
-    /// spread and flags criteria with several local optima.
-    #[arg(long, default_value_t = 1)]
-    pub starts: usize,
+    /// Starts per criterion (study one, default 1: the default guess; more: also other
+    /// criteria's optima and perturbed default guesses, seeded by --seed; the report lists
+    /// their spread and flags criteria with several local optima) or per model (study two,
+    /// default 5: the default guess, the model's TRACKING optimum, perturbed default guesses;
+    /// a difference between models smaller than twice their spreads is reported as not
+    /// detectable).
+    #[arg(long)]
+    pub starts: Option<usize>,
     /// Study one: Ipopt's iteration limit of the --criterion solves (the built-in criteria
     /// always use 3000).
     #[arg(long, default_value_t = crate::studies::report::STUDY_MAX_ITER)]
@@ -157,7 +160,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 criteria: args.criterion.clone(),
                 only: args.only,
                 reuse: args.reuse.clone(),
-                starts: args.starts,
+                starts: args.starts.unwrap_or(1),
                 criterion_max_iter: args.criterion_max_iter,
                 scans: args.scan.clone(),
             })?)
@@ -166,10 +169,9 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
             if !args.criterion.is_empty()
                 || !args.scan.is_empty()
                 || args.only
-                || args.starts != 1
                 || args.criterion_max_iter != crate::studies::report::STUDY_MAX_ITER
             {
-                return Err("--criterion, --scan, --only, --reuse, --starts and --criterion-max-iter apply to study one only".into());
+                return Err("--criterion, --scan, --only, --reuse and --criterion-max-iter apply to study one only".into());
             }
             let models_dir = match &args.models_dir {
                 Some(d) => d.clone(),
@@ -184,6 +186,8 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 nodes: args.nodes,
                 force: args.force,
                 workers,
+                starts: args.starts.unwrap_or(study_two::DEFAULT_STARTS),
+                seed: args.seed,
             })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),

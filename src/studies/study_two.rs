@@ -22,6 +22,39 @@ pub struct StudyTwoOptions {
     pub force: bool,
     /// How the solves run (serial in this process, or worker processes).
     pub workers: Workers,
+    /// ACT10 starts per model (`super::starts`; the others: the model's TRACKING optimum,
+    /// then perturbed default guesses seeded by `seed`); the best is reported, the spread
+    /// decides whether a difference is detectable.
+    pub starts: usize,
+    pub seed: u64,
+}
+
+/// Default starts per model of Study Two.
+pub const DEFAULT_STARTS: usize = 5;
+
+/// A design's metabolic power differs detectably from the standard model's when the
+/// difference exceeds this multiple of the two models' spreads over their starts (summed).
+pub const DETECTABLE_FACTOR: f64 = 2.0;
+
+/// The verdict on a design's metabolic difference `delta` [W] from the standard model, given
+/// the two models' spreads (max − min over their converged starts) [W] and whether the
+/// spreads come from more than one start each.
+pub fn detectable(delta: f64, spread_standard: f64, spread_design: f64, several: bool) -> String {
+    let combined = spread_standard + spread_design;
+    let word = if delta > 0.0 { "costlier" } else { "cheaper" };
+    if !several {
+        format!("{word} (one start each: spread not measured)")
+    } else if delta.abs() > DETECTABLE_FACTOR * combined {
+        format!(
+            "{word} ({:.1} W > {DETECTABLE_FACTOR} × spread {combined:.1} W)",
+            delta.abs()
+        )
+    } else {
+        format!(
+            "no detectable difference ({:.1} W ≤ {DETECTABLE_FACTOR} × spread {combined:.1} W)",
+            delta.abs()
+        )
+    }
 }
 
 /// The seed's Study Two values of a design (`data/seed/results.toml`): metabolic cost
@@ -85,7 +118,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         jobs.len(),
         o.nodes
     );
-    let runs: Vec<StudyRun> = run_jobs(&jobs, &o.workers)?;
+    run_jobs(&jobs, &o.workers)?;
     // The realism gate (src/studies/gate.rs): every model's TRACKING optimum, and the mean
     // strength along the first (standard) model's.
     let gate_dir = work.join("gate");
@@ -112,6 +145,58 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         gate_jobs.len()
     );
     let gate_runs: Vec<StudyRun> = run_jobs(&gate_jobs, &o.workers)?;
+    // Starts 2…K of ACT10 per model: the model's TRACKING optimum, then perturbed default
+    // guesses; the best start is the model's run in the report.
+    if o.starts == 0 {
+        return Err(StudyError::Starts(0));
+    }
+    let mut plans = Vec::new();
+    let mut more = Vec::new();
+    for (k, (label, path)) in o.models.iter().enumerate() {
+        let others: Vec<(String, PathBuf)> = if gate_runs[k].summary.converged {
+            vec![("TRACKING".to_string(), gate_dir.join(label))]
+        } else {
+            Vec::new()
+        };
+        let plan = super::starts::plan_starts(label, &others, o.starts, o.seed);
+        for p in &plan[1..] {
+            let mut job = SolveJob::preset(
+                format!("{label} start {} ({})", p.index, p.description),
+                path.clone(),
+                "ACT",
+                Some(10.0),
+                o.nodes,
+                super::starts::folder_in(&work.join(label), &p.folder),
+            );
+            job.guess = p.guess.clone();
+            more.push(job);
+        }
+        plans.push(plan);
+    }
+    if !more.is_empty() {
+        eprintln!(
+            "study two: {} more ACT10 starts ({} per model)",
+            more.len(),
+            o.starts - 1
+        );
+        run_jobs(&more, &o.workers)?;
+    }
+    let mut starts_files = Vec::new();
+    let mut runs_best = Vec::new();
+    for ((label, _), plan) in o.models.iter().zip(&plans) {
+        let dir = work.join(label);
+        let start_runs = plan
+            .iter()
+            .map(|p| super::report::load_run(&super::starts::folder_in(&dir, &p.folder), label))
+            .collect::<Result<Vec<_>, _>>()?;
+        let f = super::starts::StartsFile::of(label, plan, &start_runs, |r| {
+            super::study_one::table_average(&r.summary)
+        });
+        crate::io::json::write_json_pretty(dir.join(super::starts::STARTS_FILE), &f)?;
+        runs_best.push(super::report::load_run(&f.best_dir(&dir), label)?);
+        starts_files.push(f);
+    }
+    let runs = runs_best;
     let trajectory_dir = gate_dir.join(&o.models[0].0);
     let (crank, hip) = read_series(&trajectory_dir, "hip_angle_deg_r")?;
     let (_, knee) = read_series(&trajectory_dir, "knee_angle_deg_r")?;
@@ -168,9 +253,15 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             "force effectiveness IE (right / left)",
             "seed IE",
             "gross efficiency",
-            "realism gate"
+            "realism gate",
+            "verdict"
         ])
     );
+    let spread_w = |k: usize| {
+        starts_files[k]
+            .spread(|r| r.metabolic_power_w)
+            .map_or(f64::NAN, |s| s.max - s.min)
+    };
     for r in &runs {
         let s = &r.summary;
         let d = 100.0 * (s.metabolic_power_w - base) / base;
@@ -199,6 +290,15 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                 gate.iter()
                     .find(|g| g.label == r.label)
                     .map_or("(reference)".to_string(), |g| g.verdict()),
+                match runs.iter().position(|x| x.label == r.label) {
+                    Some(0) | None => "–".to_string(),
+                    Some(k) => detectable(
+                        s.metabolic_power_w - base,
+                        spread_w(0),
+                        spread_w(k),
+                        starts_files[0].converged() > 1 && starts_files[k].converged() > 1,
+                    ),
+                },
             ])
         );
     }
@@ -214,6 +314,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         ie.location,
         ie.page()
     );
+    md.push_str(&starts_section(&starts_files, o.starts, o.seed));
     md.push_str(&super::gate::section(
         &runs[0].label,
         &gate_runs[0].summary,
@@ -647,6 +748,86 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
 /// model's (the first run), with the difference; a muscle split into a uniarticular pair
 /// (`RECT_HIP` + `RECT_KNEE`) gets the pair's sum in the biarticular muscle's row and a row
 /// for each part (seed Table 7.2 and Fig. 7.3, which give these per muscle and per pair).
+/// The starts of every model: what each started from and reached, and the spread.
+fn starts_section(files: &[super::starts::StartsFile], starts: usize, seed: u64) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Starts
+"
+    );
+    let _ = writeln!(
+        md,
+        "Each model's ACT10 is solved from {starts} start{} (the default guess through the mesh sequence, the model's TRACKING optimum, then default guesses with every muscle's activation and excitation scaled by a random factor in 0.5–2, seed {seed}; `src/studies/starts.rs`); the best converged start is the model's result in this report. A design is called costlier or cheaper than the standard model only where its metabolic difference exceeds {DETECTABLE_FACTOR} × the sum of the two models' spreads of metabolic power over their converged starts; otherwise there is no detectable difference.\n",
+        if starts == 1 { "" } else { "s" }
+    );
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&[
+            "model",
+            "start",
+            "from",
+            "status",
+            "objective",
+            "metabolic [W]",
+            "iterations",
+            "best"
+        ])
+    );
+    for f in files {
+        for r in &f.starts {
+            let _ = writeln!(
+                md,
+                "{}",
+                row(&[
+                    f.criterion.clone(),
+                    r.index.to_string(),
+                    r.start.clone(),
+                    r.status.clone(),
+                    format!("{:.6e}", r.objective),
+                    format!("{:.1}", r.metabolic_power_w),
+                    r.iterations.to_string(),
+                    if r.index == f.best {
+                        "yes".into()
+                    } else {
+                        String::new()
+                    },
+                ])
+            );
+        }
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&[
+            "model",
+            "converged starts",
+            "objective range",
+            "metabolic power range [W]",
+            "spread [W]"
+        ])
+    );
+    for f in files {
+        let obj = f.spread(|r| r.objective);
+        let met = f.spread(|r| r.metabolic_power_w);
+        let _ = writeln!(
+            md,
+            "{}",
+            row(&[
+                f.criterion.clone(),
+                format!("{} of {}", f.converged(), f.starts.len()),
+                obj.map_or("–".into(), |s| format!("{:.6e} – {:.6e}", s.min, s.max)),
+                met.map_or("–".into(), |s| format!("{:.1} – {:.1}", s.min, s.max)),
+                met.map_or("–".into(), |s| format!("{:.1}", s.max - s.min)),
+            ])
+        );
+    }
+    let _ = writeln!(md);
+    md
+}
+
 fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec<String>]) {
     let (Some(base), Some(base_names)) = (runs.first(), muscle_lists.first()) else {
         return;
@@ -975,4 +1156,25 @@ fn activation_magnitudes(md: &mut String, runs: &[StudyRun], panels: &[(String, 
         let _ = writeln!(md, "{}", row(&cells));
     }
     let _ = writeln!(md);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::detectable;
+
+    #[test]
+    fn a_difference_is_detectable_only_beyond_twice_the_spreads() {
+        assert_eq!(
+            detectable(-19.2, 0.3, 0.4, true),
+            "cheaper (19.2 W > 2 × spread 0.7 W)"
+        );
+        assert_eq!(
+            detectable(1.2, 0.3, 0.4, true),
+            "no detectable difference (1.2 W ≤ 2 × spread 0.7 W)"
+        );
+        assert_eq!(
+            detectable(5.0, 0.0, 0.0, false),
+            "costlier (one start each: spread not measured)"
+        );
+    }
 }
