@@ -47,6 +47,15 @@ fn study(args: &[&str], out: &Path) -> Output {
     )
 }
 
+/// The example criterion with three starts, `--only` reusing the study in `stored`, with
+/// `extra` arguments, into `out`.
+fn only_reusing(stored: &Path, extra: &[&str], out: &Path) -> Output {
+    let mut args = vec!["--criterion", EXAMPLE, "--starts", "3", "--only", "--reuse"];
+    args.push(stored.to_str().unwrap());
+    args.extend_from_slice(extra);
+    study(&args, out)
+}
+
 fn ranking(report: &str) -> Vec<Vec<String>> {
     table(report, "| rank | criterion |")
 }
@@ -354,20 +363,7 @@ fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
     // A criterion whose solves all fail (an iteration limit of 1) is a FAILED row with its
     // Ipopt status, ranked last; the study completes (exit code 1: finished, goal not met).
     let failed = base.join("failed");
-    let run = study(
-        &[
-            "--criterion",
-            EXAMPLE,
-            "--starts",
-            "3",
-            "--only",
-            "--reuse",
-            out.to_str().unwrap(),
-            "--criterion-max-iter",
-            "1",
-        ],
-        &failed,
-    );
+    let run = only_reusing(&out, &["--criterion-max-iter", "1"], &failed);
     assert_eq!(run.status.code(), Some(1), "{}", stderr(&run));
     let report = read(&failed.join("report.md"));
     let rows = ranking(&report);
@@ -398,20 +394,7 @@ fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
     // points in study.json. The exponent-3 point is the file's own criterion, so, started
     // from a neighbour's optimum, it reaches the criterion's objective.
     let scanned = base.join("scanned");
-    let run = study(
-        &[
-            "--criterion",
-            EXAMPLE,
-            "--starts",
-            "3",
-            "--only",
-            "--reuse",
-            out.to_str().unwrap(),
-            "--scan",
-            "stress.exponent=2,3,5",
-        ],
-        &scanned,
-    );
+    let run = only_reusing(&out, &["--scan", "stress.exponent=2,3,5"], &scanned);
     assert!(run.status.success(), "{}", stderr(&run));
     let report = read(&scanned.join("report.md"));
     assert!(report.contains("## Criterion parameter scans"), "{report}");
