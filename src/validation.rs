@@ -565,7 +565,7 @@ mod tests {
     /// joint angle only (here the ligament-only moments of Andersen 1999, data/SOURCES.md §3c,
     /// in the model's exponential form) does no net work (the bound: 0.1 J), nor do the
     /// relaxed muscles (elastic); Riener & Edrich's whole-joint field, which the standard model
-    /// applies today, does.
+    /// applied until 2026-12-23, does.
     /// A leg that cannot follow the reference revolution is refused with the crank angle.
     #[test]
     fn an_unreachable_reference_revolution_names_the_crank_angle() {
@@ -630,21 +630,26 @@ mod tests {
         assert!(largest > 0.3, "largest ligament hip moment {largest} N m");
     }
 
-    /// A muscle's own `parallel_strain_at_fmax` overrides the shared value, and a softer
-    /// vastus parallel element (S1's strain 1.4 instead of 0.7) lowers the relaxed knee
-    /// extension moment at top dead centre, where the vastus is stretched.
+    /// A muscle's own `parallel_strain_at_fmax` overrides the shared value: the standard model's
+    /// vastus takes S1's strain 1.4; without its override it falls back to the shared 0.7, and
+    /// that stiffer parallel element raises the relaxed knee extension moment at top dead
+    /// centre, where the vastus is stretched, by more than a factor of two.
     #[test]
     fn per_muscle_parallel_strain_overrides_the_shared_one() {
         let text = crate::skeleton::tests::standard_model_text();
         let at = text.find("name = \"VAST\"").unwrap();
-        let line_end = at + text[at..].find('\n').unwrap() + 1;
-        let softer = format!(
-            "{}parallel_strain_at_fmax = 1.4\n{}",
-            &text[..line_end],
-            &text[line_end..]
+        let next = at + text[at..].find("[muscle.path]").unwrap();
+        let own = at
+            + text[at..next]
+                .find("parallel_strain_at_fmax = 1.4\n")
+                .unwrap();
+        let stiffer = format!(
+            "{}{}",
+            &text[..own],
+            &text[own + "parallel_strain_at_fmax = 1.4\n".len()..]
         );
         let (base, reference) = standard();
-        let soft = System::new(Model::from_toml_str(&softer, "softer").unwrap());
+        let stiff = System::new(Model::from_toml_str(&stiffer, "stiffer").unwrap());
         let vast = |s: &System| {
             s.model
                 .muscles
@@ -653,12 +658,15 @@ mod tests {
                 .unwrap()
                 .parallel_strain
         };
-        assert_eq!(vast(&base), 0.7);
-        assert_eq!(vast(&soft), 1.4);
+        assert_eq!(vast(&base), 1.4);
+        assert_eq!(vast(&stiff), 0.7);
         let rev = reference_revolution(&base, &reference, 1).unwrap();
         let knee_at_tdc = |s: &System| passive_comparison(s, &rev[..1]).rows[0].muscles[1];
-        let (k0, k1) = (knee_at_tdc(&base), knee_at_tdc(&soft));
-        assert!(k0 < -10.0 && k1 > 0.5 * k0, "knee at TDC {k0} -> {k1} N m");
+        let (k_soft, k_stiff) = (knee_at_tdc(&base), knee_at_tdc(&stiff));
+        assert!(
+            k_stiff < -10.0 && k_soft > 0.5 * k_stiff,
+            "knee at TDC {k_stiff} (strain 0.7) -> {k_soft} N m (1.4)"
+        );
     }
 
     /// The literature curve peaks at c3 with c1 m g h inside its band, and the model's row is

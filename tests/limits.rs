@@ -185,7 +185,16 @@ fn nonsense_path_polynomial_is_named_by_check_model() {
     let (code, err) = run(&["check-model", p.to_str().unwrap()]);
     assert!(code == 2 && err.contains("muscle[GMAX].path.hip"), "{err}");
     // The shipped models pass.
-    for m in ["standard", "rect10", "hams10", "gast10"] {
+    for m in [
+        "standard",
+        "rect10",
+        "hams10",
+        "gast10",
+        "park2022",
+        "park2022_rect10",
+        "park2022_hams10",
+        "park2022_gast10",
+    ] {
         let (code, err) = run(&["check-model", &format!("models/{m}.toml")]);
         assert_eq!(code, 0, "{m}: {err}");
     }

@@ -625,24 +625,31 @@ fn neighbour_rules_hold() {
     );
 }
 
-/// The shipped variants: they load, keep the volume, keep each refitted neighbour's volume
-/// within the default ±20 %, and their torque–angle relations fit the standard model's on the
-/// one-joint curves (the default fit) within the RMS their reports state (recomputed here
-/// with joint_strength).
+/// The shipped variants of both base models: they load, keep the volume, keep each refitted
+/// neighbour's volume within the default ±20 %, and their torque–angle relations fit their
+/// base model's on the one-joint curves (the default fit) within the RMS their reports state
+/// (recomputed here with joint_strength).
 #[test]
 fn shipped_variants_fit_as_reported() {
-    let grid = PostureGrid::new(standard(), 5.0, PostureSet::Curves);
-    let std_sys = pedalopt::system::System::new(standard().clone());
-    for (name, muscle) in [("rect10", "RECT"), ("hams10", "HAMS"), ("gast10", "GAST")] {
+    check_shipped_variants("standard", standard(), "");
+    let park = Model::load(&root().join("models/park2022.toml")).unwrap();
+    check_shipped_variants("park2022", &park, "park2022_");
+}
+
+fn check_shipped_variants(base_name: &str, base: &Model, prefix: &str) {
+    let grid = PostureGrid::new(base, 5.0, PostureSet::Curves);
+    let base_sys = pedalopt::system::System::new(base.clone());
+    for (design, muscle) in [("rect10", "RECT"), ("hams10", "HAMS"), ("gast10", "GAST")] {
+        let name = format!("{prefix}{design}");
         let model = Model::load(&root().join(format!("models/{name}.toml"))).unwrap();
         assert_eq!(model.name, name);
         assert_eq!(model.muscles.len(), 10);
         assert!(model.muscle_index(muscle).is_none());
-        let dv = split::total_volume(&model) / split::total_volume(standard()) - 1.0;
+        let dv = split::total_volume(&model) / split::total_volume(base) - 1.0;
         assert!(dv.abs() < 1e-9, "{name}: relative volume difference {dv:e}");
-        let plan = split::plan(standard(), muscle, &grid).unwrap();
+        let plan = split::plan(base, muscle, &grid).unwrap();
         for (partner, _) in &plan.partners {
-            let st = &standard().muscles[standard().muscle_index(partner).unwrap()];
+            let st = &base.muscles[base.muscle_index(partner).unwrap()];
             let m = &model.muscles[model.muscle_index(partner).unwrap()];
             let change = m.volume / st.volume - 1.0;
             assert!(
@@ -654,7 +661,7 @@ fn shipped_variants_fit_as_reported() {
         let reported = report_rms(&report);
         assert_eq!(reported.len(), 6);
         let fit = split::compare_strength(
-            &std_sys,
+            &base_sys,
             &pedalopt::system::System::new(model.clone()),
             &grid,
             &split::replaced_group(&plan),
@@ -669,15 +676,10 @@ fn shipped_variants_fit_as_reported() {
             );
             assert!(a.rms_nm >= a.floor_rms_nm - 1e-9);
         }
+        let command = format!("pedalopt split-model models/{base_name}.toml --muscle");
         for m in &model.file.muscles {
             if plan.fitted_names().contains(&m.name) {
-                assert!(
-                    m.source
-                        .contains("pedalopt split-model models/standard.toml --muscle"),
-                    "{}: {}",
-                    m.name,
-                    m.source
-                );
+                assert!(m.source.contains(&command), "{}: {}", m.name, m.source);
             }
         }
     }

@@ -15,7 +15,10 @@ pub struct StudyArgs {
     pub out: PathBuf,
     #[arg(long, default_value_t = 50)]
     pub nodes: usize,
-    /// Study one: the model (default: the shipped models/standard.toml).
+    /// Study one: the model. Study two: the base model, whose three 10-muscle designs are
+    /// the files `<stem>_rect10.toml`, `<stem>_hams10.toml` and `<stem>_gast10.toml` beside it
+    /// (`pedalopt split-model` writes them; the shipped standard model's are `rect10.toml`,
+    /// `hams10.toml`, `gast10.toml`). Default: the shipped models/standard.toml.
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Study one: annealing evaluations per run of the multi-start protocol (0 skips it).
@@ -23,9 +26,9 @@ pub struct StudyArgs {
     pub anneal_evaluations: u64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Study two: folder with standard.toml, rect10.toml, hams10.toml, gast10.toml
-    /// (default: the shipped models/).
-    #[arg(long)]
+    /// Study two: folder with standard.toml, rect10.toml, hams10.toml, gast10.toml (instead
+    /// of --model).
+    #[arg(long, conflicts_with = "model")]
     pub models_dir: Option<PathBuf>,
     /// Replace an existing study directory --out.
     #[arg(long)]
@@ -120,6 +123,42 @@ pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
     Ok(0)
 }
 
+/// Study Two's four models for the base model `base` = `<dir>/<stem>.toml`, labelled by their
+/// role (`standard` for the base, then `rect10`, `hams10`, `gast10`): the designs
+/// `<dir>/<stem>_<design>.toml`, or, for a base whose stem is `standard` (the shipped model),
+/// `<dir>/<design>.toml`. A missing design is an error that names the file and the command
+/// that makes it.
+pub fn study_two_models(base: &std::path::Path) -> Result<Vec<(String, PathBuf)>, String> {
+    let dir = base.parent().unwrap_or(std::path::Path::new(""));
+    let stem = base
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| format!("--model {}: not a model file name", base.display()))?;
+    if !base.is_file() {
+        return Err(format!("--model {}: no such file", base.display()));
+    }
+    let mut models = vec![("standard".to_string(), base.to_path_buf())];
+    for (design, muscle) in [("rect10", "RECT"), ("hams10", "HAMS"), ("gast10", "GAST")] {
+        let own = dir.join(format!("{stem}_{design}.toml"));
+        let path = if own.is_file() {
+            own
+        } else if stem == "standard" && dir.join(format!("{design}.toml")).is_file() {
+            dir.join(format!("{design}.toml"))
+        } else {
+            return Err(format!(
+                "--model {}: its {design} design {} does not exist; make it with `pedalopt \
+                 split-model {} --muscle {muscle} --out {} --name {stem}_{design}`",
+                base.display(),
+                own.display(),
+                base.display(),
+                own.display()
+            ));
+        };
+        models.push((design.to_string(), path));
+    }
+    Ok(models)
+}
+
 /// The worker set-up of `--jobs`: worker processes of this executable, or serial.
 fn workers(jobs: Option<usize>) -> Result<Workers, String> {
     let jobs = match jobs {
@@ -173,15 +212,18 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
             {
                 return Err("--criterion, --scan, --only, --reuse and --criterion-max-iter apply to study one only".into());
             }
-            let models_dir = match &args.models_dir {
-                Some(d) => d.clone(),
-                None => crate::paths::shipped("models", "--models-dir")?,
+            let models = match (&args.models_dir, &args.model) {
+                (Some(dir), _) => ["standard", "rect10", "hams10", "gast10"]
+                    .iter()
+                    .map(|n| (n.to_string(), dir.join(format!("{n}.toml"))))
+                    .collect(),
+                (None, Some(base)) => study_two_models(base)?,
+                (None, None) => {
+                    study_two_models(&crate::paths::shipped("models/standard.toml", "--model")?)?
+                }
             };
             Ok(study_two::run(&study_two::StudyTwoOptions {
-                models: ["standard", "rect10", "hams10", "gast10"]
-                    .iter()
-                    .map(|n| (n.to_string(), models_dir.join(format!("{n}.toml"))))
-                    .collect(),
+                models,
                 out: args.out.clone(),
                 nodes: args.nodes,
                 force: args.force,
@@ -191,5 +233,57 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
             })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::study_two_models;
+
+    #[test]
+    fn study_two_finds_each_base_models_designs_beside_it() {
+        let root = crate::paths::crate_root();
+        let names = |base: &str| -> Vec<(String, String)> {
+            study_two_models(&root.join(base))
+                .unwrap()
+                .into_iter()
+                .map(|(l, p)| (l, p.file_name().unwrap().to_string_lossy().into()))
+                .collect()
+        };
+        let pair = |l: &str, f: &str| (l.to_string(), f.to_string());
+        assert_eq!(
+            names("models/standard.toml"),
+            [
+                pair("standard", "standard.toml"),
+                pair("rect10", "rect10.toml"),
+                pair("hams10", "hams10.toml"),
+                pair("gast10", "gast10.toml")
+            ]
+        );
+        assert_eq!(
+            names("models/park2022.toml"),
+            [
+                pair("standard", "park2022.toml"),
+                pair("rect10", "park2022_rect10.toml"),
+                pair("hams10", "park2022_hams10.toml"),
+                pair("gast10", "park2022_gast10.toml")
+            ]
+        );
+        // A base without designs: the error names the missing file and the command.
+        let dir =
+            std::env::temp_dir().join(format!("pedalopt_study_two_models_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let base = dir.join("mine.toml");
+        std::fs::copy(root.join("models/standard.toml"), &base).unwrap();
+        let e = study_two_models(&base).unwrap_err();
+        assert!(
+            e.contains("mine_rect10.toml")
+                && e.contains("pedalopt split-model")
+                && e.contains("--muscle RECT"),
+            "{e}"
+        );
+        let e = study_two_models(&dir.join("absent.toml")).unwrap_err();
+        assert!(e.contains("no such file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

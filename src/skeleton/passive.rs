@@ -1,4 +1,5 @@
-//! Passive joint moments (Riener & Edrich 1999, as coded in S7; SPEC §3):
+//! Passive joint moments in the exponential form of Riener & Edrich 1999 as coded in S7 (SPEC §3;
+//! the shipped models fill it with ligament-only moments, Andersen 1999 and S8, docs/MODEL.md):
 //! `M_j = constant_j + Σ_terms sign · exp(c0 + c_hip φ_h + c_knee φ_k + c_ankle φ_a)`, with the
 //! joint angles φ in **degrees** (hip flexion, knee flexion, ankle dorsiflexion positive) and
 //! M_j positive in the positive joint-angle direction.
@@ -101,20 +102,19 @@ mod tests {
             }
         }
         stats.assert_ok("passive moments");
-        // Plausibility: strongly flexed hip → extending (negative) hip moment; extended knee
-        // → flexing (positive, hyperextension-limiting) knee moment.
-        let (m, _) = passive_moments(
-            &model.passive,
-            &[100f64.to_radians(), 60f64.to_radians(), 0.0],
-        );
+        // Plausibility of the ligament-only term (Andersen 1999, S8's ankle): close to zero in
+        // the middle of the joints' ranges, where the muscles' parallel elements carry the
+        // passive moment, and limiting near the ends: strongly flexed hip → extending
+        // (negative); hyperextended knee → flexing (positive); strongly dorsiflexed ankle →
+        // plantarflexing (negative).
+        let deg = |a: f64, b: f64, c: f64| [a.to_radians(), b.to_radians(), c.to_radians()];
+        let (m, _) = passive_moments(&model.passive, &deg(60.0, 60.0, 0.0));
+        assert!(m.iter().all(|x| x.abs() < 1.0), "mid-range {m:?}");
+        let (m, _) = passive_moments(&model.passive, &deg(120.0, 60.0, 0.0));
         assert!(m[0] < -5.0, "hip {}", m[0]);
-        let (m, _) = passive_moments(&model.passive, &[30f64.to_radians(), 0.0, 0.0]);
+        let (m, _) = passive_moments(&model.passive, &deg(30.0, -10.0, 0.0));
         assert!(m[1] > 5.0, "knee {}", m[1]);
-        // Dorsiflexed ankle → plantarflexing (negative) moment.
-        let (m, _) = passive_moments(
-            &model.passive,
-            &[30f64.to_radians(), 30f64.to_radians(), 30f64.to_radians()],
-        );
+        let (m, _) = passive_moments(&model.passive, &deg(30.0, 30.0, 35.0));
         assert!(m[2] < -5.0, "ankle {}", m[2]);
     }
 }

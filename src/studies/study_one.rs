@@ -1327,7 +1327,7 @@ fn report(
     let _ = writeln!(md, "\n## Differences from the seed, stated\n");
     let _ = writeln!(
         md,
-        "- The model is rebuilt from public sources (docs/MODEL.md), not the seed's missing Appendix A; muscle parameters (gait10dof18musc), paths (fitted polynomials), segment data (de Leva), passive moments (Riener & Edrich) and the ergometer differ from the seed's."
+        "- The model is rebuilt from public sources (docs/MODEL.md), not the seed's missing Appendix A; muscle parameters (gait10dof18musc), paths (fitted polynomials), segment data (de Leva), passive moments (ligament-only joint moments, Andersen 1999, with the muscles' parallel elements; the seed used Riener & Edrich's whole-joint moments) and the ergometer differ from the seed's."
     );
     let _ = writeln!(
         md,

@@ -232,12 +232,26 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     );
     let _ = writeln!(
         md,
-        "Produced by `pedalopt study two --out {}` ({}), Hermite–Simpson collocation, N = {}. Wall time of the whole study: {:.0} s. The 10-muscle models come from `pedalopt split-model` (their fit reports are beside them in `models/`).\n",
+        "Produced by `pedalopt study two --model {} --out {}` ({}), Hermite–Simpson collocation, N = {}. Wall time of the whole study: {:.0} s. The 10-muscle models come from `pedalopt split-model` (their fit reports are beside them).\n",
+        crate::paths::display_relative_to_crate(&crate::paths::absolute(&o.models[0].1)).display(),
         o.out.display(),
         crate::commands::tool_version(),
         o.nodes,
         start.elapsed().as_secs_f64()
     );
+    let files: Vec<String> = o
+        .models
+        .iter()
+        .zip(&systems)
+        .map(|((label, path), sys)| {
+            format!(
+                "{label} = `{}` (model `{}`)",
+                crate::paths::display_relative_to_crate(&crate::paths::absolute(path)).display(),
+                sys.model.name
+            )
+        })
+        .collect();
+    let _ = writeln!(md, "Models: {}.\n", files.join(", "));
     // Metabolic cost.
     let _ = writeln!(md, "## Metabolic cost\n");
     let _ = writeln!(
@@ -363,15 +377,20 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             ])
         );
     }
+    let largest_passive = runs
+        .iter()
+        .map(|r| r.summary.revolution.passive_work_j.abs())
+        .fold(0.0, f64::max);
     let _ = writeln!(
         md,
-        "\nEnergy accounting: over the periodic revolution the MTU work plus the passive joint work equals the ergometer work (kinetic + potential energy return to their start values); the balance error is (MTU + passive − ergometer − ΔE) / ergometer. The passive joint work is not zero over the closed cycle, and here positive: the Riener & Edrich (1999) passive moments depend on the neighbouring joints' angles with ∂M_j/∂β_k ≠ ∂M_k/∂β_j, so they are not a conservative (potential) field and can supply or absorb net energy per cycle.\n"
+        "\nEnergy accounting: over the periodic revolution the MTU work plus the passive joint work equals the ergometer work (kinetic + potential energy return to their start values); the balance error is (MTU + passive − ergometer − ΔE) / ergometer. {}\n",
+        passive_work_remark(largest_passive)
     );
     // The seed's 75 J of net CE work per leg, decomposed for each of our runs.
     let net = seed.net_ce_work_per_leg_j.value;
     let _ = writeln!(
         md,
-        "The seed reports a net CE work of {net:.0} J per leg per revolution (200 W × 0.75 s / 2 legs; {}). Our mean net CE work per leg differs from it by (a) our ergometer work per leg minus {net:.0} J (mean power within the ±1 % tolerance), (b) minus the passive joint moments' net work per leg (they supply it here, so the muscles need correspondingly less), and (c) the remainder: net CE work minus net MTU work (tendon and parallel-element energy return to their start values over a periodic cycle, so this is the quadrature/discretisation residual) plus the balance error.\n",
+        "The seed reports a net CE work of {net:.0} J per leg per revolution (200 W × 0.75 s / 2 legs; {}). Our mean net CE work per leg differs from it by (a) our ergometer work per leg minus {net:.0} J (mean power within the ±1 % tolerance), (b) minus the passive joint moments' net work per leg (what they supply the muscles need not), and (c) the remainder: net CE work minus net MTU work (tendon and parallel-element energy return to their start values over a periodic cycle, so this is the quadrature/discretisation residual) plus the balance error.\n",
         seed.net_ce_work_per_leg_j.page()
     );
     let _ = writeln!(
@@ -1158,9 +1177,43 @@ fn activation_magnitudes(md: &mut String, runs: &[StudyRun], panels: &[(String, 
     let _ = writeln!(md);
 }
 
+/// The Energy-accounting sentence on the passive joint work, from the largest |work| of the
+/// runs: a conservative joint term (each moment a function of its own joint angle, the
+/// gradient of an elastic potential) does none over a periodic revolution; a term that couples
+/// the joints (∂M_j/∂β_k ≠ ∂M_k/∂β_j, e.g. Riener & Edrich's whole-joint fits) can.
+fn passive_work_remark(largest_abs_j: f64) -> String {
+    if largest_abs_j <= PASSIVE_WORK_ZERO_J {
+        format!(
+            "The passive joint work is zero to within {largest_abs_j:.1e} J in every model: the joint term holds ligament moments that each depend on their own joint's angle only, the gradient of an elastic potential, so it does no net work over a closed cycle."
+        )
+    } else {
+        format!(
+            "The passive joint work is not zero over the closed cycle (up to {largest_abs_j:.2} J): the models' passive joint moments depend on the neighbouring joints' angles with ∂M_j/∂β_k ≠ ∂M_k/∂β_j, so they are not a conservative (potential) field and can supply or absorb net energy per cycle."
+        )
+    }
+}
+
+/// Passive joint work per revolution below which it is reported as zero [J] (the credibility
+/// bound on net passive work, docs/MODEL.md).
+const PASSIVE_WORK_ZERO_J: f64 = 0.1;
+
 #[cfg(test)]
 mod tests {
-    use super::detectable;
+    use super::{detectable, passive_work_remark};
+
+    #[test]
+    fn the_passive_work_remark_follows_the_measured_work() {
+        let zero = passive_work_remark(7.7e-5);
+        assert!(
+            zero.starts_with("The passive joint work is zero to within 7.7e-5 J"),
+            "{zero}"
+        );
+        let coupled = passive_work_remark(1.98);
+        assert!(
+            coupled.contains("not zero") && coupled.contains("up to 1.98 J"),
+            "{coupled}"
+        );
+    }
 
     #[test]
     fn a_difference_is_detectable_only_beyond_twice_the_spreads() {
