@@ -15,6 +15,7 @@ pub mod split_model;
 pub mod study;
 pub mod torque_angle;
 pub mod validate;
+pub mod validate_predictions;
 pub mod verify;
 
 pub use crate::io::result_dir::tool_version;

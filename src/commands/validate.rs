@@ -5,14 +5,22 @@
 use std::path::Path;
 
 /// The command that writes `docs/VALIDATION.md`.
-pub const DOC_COMMAND: &str = "pedalopt validate models/standard.toml models/park2022.toml";
+pub const DOC_COMMAND: &str =
+    "pedalopt validate models/standard.toml models/park2022.toml --predictions";
+
+/// Mesh intervals of the predictive solves (`--nodes`' default).
+pub const PREDICTION_NODES: usize = 50;
 
 /// The shipped models the document covers, in its order.
 pub const DOC_MODELS: [&str; 2] = ["models/standard.toml", "models/park2022.toml"];
 
 /// The whole validation document for `models` (each given as its path as written in the
-/// document, and the loaded system).
-pub fn document(models: &[(String, crate::system::System)]) -> Result<String, String> {
+/// document, and the loaded system). With `predictions`, each model's section ends with its
+/// predictive solves (`validate_predictions`), given here in the models' order.
+pub fn document(
+    models: &[(String, crate::system::System)],
+    predictions: Option<(usize, &[Vec<super::validate_predictions::Prediction>])>,
+) -> Result<String, String> {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(s, "# Validation of the models against physiology\n");
@@ -22,23 +30,58 @@ pub fn document(models: &[(String, crate::system::System)]) -> Result<String, St
          the command's output). Each model is checked over the **reference revolution**: the \
          crank at every whole degree with the foot at the reference pedal-angle profile \
          (Park & Caldwell's data, SPEC §7) — the postures of measured pedaling. What each check \
-         computes is documented in `src/validation.rs`.\n"
+         computes is documented in `src/validation.rs`; the predictive solutions at the end of \
+         each model's section, in `src/commands/validate_predictions.rs`.\n"
     );
     let _ = writeln!(
         s,
-        "Not yet in this report (named so that nothing is taken as checked that is not): the \
-         pedal-force profile, \
-         force effectiveness and upstroke force of predictive solutions against the reference \
-         (`pedalopt solve` and `pedalopt study one` report them), and activation timing against \
-         published pedaling EMG.\n"
+        "Not in this report (named so that nothing is taken as checked that is not): activation \
+         timing against published pedaling EMG — no numeric on/off timing table is among the \
+         sources the project holds (data/SOURCES.md) — and the RMSDs of the criteria other than \
+         ACT10 and STRESS10, which `pedalopt study one` reports.\n"
     );
-    for (path, sys) in models {
-        let reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
+    for (k, (path, sys)) in models.iter().enumerate() {
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length)
+            .map_err(|e| e.to_string())?;
         let _ = writeln!(s, "<!-- {path} -->");
-        s.push_str(&crate::validation::model_report(sys, &reference)?);
+        s.push_str(&crate::validation::model_report(sys, &reference).map_err(|e| e.to_string())?);
+        if let Some((nodes, runs)) = predictions {
+            let numbers = super::validate_predictions::reference_numbers(&reference);
+            s.push('\n');
+            s.push_str(&super::validate_predictions::section(
+                path, nodes, &numbers, &runs[k],
+            ));
+        }
         s.push('\n');
     }
     Ok(s)
+}
+
+/// `document` without its predictive sections: every line from a `<!-- predictions: ... -->`
+/// marker to its `<!-- end predictions: ... -->` marker, and the blank line before the marker,
+/// removed.
+pub fn without_predictions(text: &str) -> String {
+    let mut out: Vec<&str> = Vec::new();
+    let mut inside = false;
+    for line in text.lines() {
+        if line.starts_with("<!-- predictions: ") {
+            inside = true;
+            if out.last() == Some(&"") {
+                out.pop();
+            }
+            continue;
+        }
+        if line.starts_with("<!-- end predictions: ") {
+            inside = false;
+            continue;
+        }
+        if !inside {
+            out.push(line);
+        }
+    }
+    let mut s = out.join("\n");
+    s.push('\n');
+    s
 }
 
 /// Options of the command, parsed from the command line by `clap` (the field docs are its
@@ -48,6 +91,13 @@ pub struct ValidateArgs {
     /// Model files, reported in this order.
     #[arg(required = true)]
     pub models: Vec<std::path::PathBuf>,
+    /// Also solve ACT10 and STRESS10 on each model and compare them with measured pedaling
+    /// (force effectiveness, tangential pedal force, RMSD per channel)
+    #[arg(long)]
+    pub predictions: bool,
+    /// Mesh intervals of the predictive solves
+    #[arg(long, default_value_t = PREDICTION_NODES, requires = "predictions")]
+    pub nodes: usize,
 }
 
 /// Run the command: print the document, exit 0; invalid model files are errors (exit 2).
@@ -60,8 +110,20 @@ pub fn run(args: &ValidateArgs) -> Result<i32, String> {
         let sys = super::load_system(m)?;
         loaded.push((display(m), sys));
     }
-    print!("{}", document(&loaded)?);
-    Ok(0)
+    if !args.predictions {
+        print!("{}", document(&loaded, None)?);
+        return Ok(0);
+    }
+    super::solve::check_nodes_capped(args.nodes)?;
+    let mut runs = Vec::new();
+    for m in &args.models {
+        eprintln!("validate: solving ACT10 and STRESS10 on {}", m.display());
+        runs.push(super::validate_predictions::predict(m, args.nodes)?);
+    }
+    print!("{}", document(&loaded, Some((args.nodes, &runs)))?);
+    // A predictive solve that did not converge is reported in its row and makes the exit code 1.
+    let all_converged = runs.iter().flatten().all(|r| r.converged);
+    Ok(if all_converged { 0 } else { 1 })
 }
 
 fn display(p: &Path) -> String {
@@ -75,7 +137,9 @@ mod tests {
     use super::*;
 
     /// `docs/VALIDATION.md` is the output of [`DOC_COMMAND`] for the shipped models: a model
-    /// change that moves a number makes this fail until the document is regenerated.
+    /// change that moves a number makes this fail until the document is regenerated. Here the
+    /// part without solves; `tests/validation_predictions.rs` re-solves the standard model's
+    /// predictive section.
     #[test]
     fn validation_document_is_the_commands_output() {
         let root = crate::paths::crate_root();
@@ -88,11 +152,22 @@ mod tests {
                 )
             })
             .collect();
-        let text = document(&models).unwrap();
+        let text = document(&models, None).unwrap();
         let shipped = std::fs::read_to_string(root.join("docs/VALIDATION.md")).unwrap();
         assert!(
-            text == shipped,
+            shipped.contains("<!-- predictions: models/standard.toml -->")
+                && shipped.contains("<!-- predictions: models/park2022.toml -->"),
+            "docs/VALIDATION.md has no predictive sections: regenerate it with `{DOC_COMMAND} > docs/VALIDATION.md`"
+        );
+        assert!(
+            text == without_predictions(&shipped),
             "docs/VALIDATION.md is stale: regenerate it with `{DOC_COMMAND} > docs/VALIDATION.md`"
         );
+    }
+
+    #[test]
+    fn without_predictions_removes_each_marked_section_and_its_blank_line() {
+        let text = "a\n\n<!-- predictions: m -->\nx\ny\n<!-- end predictions: m -->\n\nb\n";
+        assert_eq!(without_predictions(text), "a\n\nb\n");
     }
 }
