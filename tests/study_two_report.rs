@@ -219,7 +219,133 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     seed_items(&out, &report, &models);
     realism_gate(&out, &report, &models);
     starts(&out, &report, &models);
+    matching_shares(&out, &report, &models);
+    other_criteria(&out, &report, &models);
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// STRESS10 and ENERGY (the default other criteria) on every model from five starts each: one
+/// row per criterion and model with its best start's metabolic power and the difference from
+/// the standard model's, read back from `<criterion>/<model>/starts.json` and the best start's
+/// `summary.json`.
+fn other_criteria(out: &Path, report: &str, models: &[&str]) {
+    let rows = table(report, "| criterion | model | status |");
+    assert_eq!(rows.len(), 2 * models.len(), "{rows:?}");
+    for criterion in ["STRESS10", "ENERGY"] {
+        let metabolic = |m: &str| -> f64 {
+            let dir = best_start(&out.join(criterion), m);
+            let s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                    .unwrap();
+            assert_eq!(s["criterion"], criterion, "{}", dir.display());
+            s["metabolic_power_w"].as_f64().unwrap()
+        };
+        let base = metabolic(models[0]);
+        for m in models {
+            let starts: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out.join(criterion).join(m).join("starts.json")).unwrap(),
+            )
+            .unwrap();
+            assert_eq!(
+                starts["starts"].as_array().unwrap().len(),
+                5,
+                "{criterion} {m}"
+            );
+            let row = rows
+                .iter()
+                .find(|r| r[0] == criterion && r[1] == *m)
+                .unwrap_or_else(|| panic!("row {criterion} {m}"));
+            let v = metabolic(m);
+            assert_eq!(row[3], format!("{v:.1}"), "{criterion} {m}");
+            assert_eq!(row[4], format!("{:+.1} %", 100.0 * (v - base) / base));
+            if *m != models[0] {
+                assert!(
+                    ["cheaper", "costlier", "no detectable"]
+                        .iter()
+                        .any(|w| row[6].starts_with(w)),
+                    "{criterion} {m}: {}",
+                    row[6]
+                );
+            }
+        }
+    }
+}
+
+/// The matching-torque shares of each biarticular muscle (right leg), recomputed from the
+/// time series by the trapezoidal rule: of the active time (activation ≥ 0.05), of the seed's
+/// window (excitation or activation ≥ 0.05) and of the whole cycle (the net moments alone),
+/// equal to the summary's and to the report's cells.
+fn matching_shares(out: &Path, report: &str, models: &[&str]) {
+    let rows = table(report, "| model | muscle | joint | + [J]");
+    let mut checked = 0;
+    for model in models {
+        let dir = best_start(out, model);
+        let ts = read_csv(&dir.join("timeseries.csv"));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        let t = &ts["time_s"];
+        for (muscle, joints) in [
+            ("RECT", ["hip", "knee"]),
+            ("HAMS", ["hip", "knee"]),
+            ("GAST", ["knee", "ankle"]),
+        ] {
+            let m = format!("{muscle}_r");
+            if !ts.contains_key(&format!("{m}_activation")) {
+                continue;
+            }
+            let matching: Vec<f64> = (0..t.len())
+                .map(|i| {
+                    let all = joints.iter().all(|j| {
+                        ts[&format!("{m}_{j}_moment_nm")][i] * ts[&format!("{j}_moment_nm_r")][i]
+                            > 0.0
+                    });
+                    f64::from(u8::from(all))
+                })
+                .collect();
+            let a = &ts[&format!("{m}_activation")];
+            let u = &ts[&format!("{m}_excitation")];
+            let active: Vec<f64> = a.iter().map(|&x| f64::from(u8::from(x >= 0.05))).collect();
+            let window: Vec<f64> = a
+                .iter()
+                .zip(u)
+                .map(|(&x, &e)| f64::from(u8::from(x >= 0.05 || e >= 0.05)))
+                .collect();
+            let both =
+                |w: &[f64]| -> Vec<f64> { w.iter().zip(&matching).map(|(a, b)| a * b).collect() };
+            let share_active = trapezoid(t, &both(&active)) / trapezoid(t, &active);
+            let share_window = trapezoid(t, &both(&window)) / trapezoid(t, &window);
+            let share_cycle = trapezoid(t, &matching) / (t[t.len() - 1] - t[0]);
+            let stored = &summary["revolution"]["muscles"][&m];
+            for (field, ours) in [
+                ("matching_torque_share", share_active),
+                ("matching_torque_share_excitation_window", share_window),
+                ("matching_net_moments_cycle_share", share_cycle),
+            ] {
+                let v = stored[field]
+                    .as_f64()
+                    .unwrap_or_else(|| panic!("{model} {m} {field}"));
+                assert!(
+                    (v - ours).abs() < 1e-9,
+                    "{model} {m} {field}: {v} vs {ours}"
+                );
+            }
+            let row = rows
+                .iter()
+                .find(|r| r[0] == *model && r[1] == muscle && !r[6].is_empty())
+                .unwrap_or_else(|| panic!("row {model} {muscle}"));
+            for (c, v) in [(6, share_active), (7, share_window), (9, share_cycle)] {
+                assert_eq!(
+                    row[c],
+                    format!("{:.1} %", 100.0 * v),
+                    "{model} {muscle} column {c}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    // Three biarticular muscles in the standard model, two in each design.
+    assert_eq!(checked, 3 + 2 * (models.len() - 1));
 }
 
 /// The seed's figures and tables drawn or listed by the report: the experimental band on the

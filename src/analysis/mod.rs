@@ -184,6 +184,17 @@ pub struct MuscleSummary {
     /// Biarticular muscles only: share of the active time during which both net joint moments
     /// have the signs of the muscle's own moments (seed Fig. 7.5).
     pub matching_torque_share: Option<f64>,
+    /// Biarticular muscles only: the same share over the seed's window of active time, the
+    /// excitation block plus the activation's decay after it (seed Fig. 7.5, red and orange
+    /// bars): for continuous excitations, every instant with excitation or activation ≥
+    /// [`ACTIVE_THRESHOLD`]. Absent from summaries written before 2026-12-23.
+    #[serde(default)]
+    pub matching_torque_share_excitation_window: Option<f64>,
+    /// Biarticular muscles only: share of the whole cycle during which both net joint moments
+    /// have the signs of the muscle's own moments, active or not (seed Fig. 7.5, blue bars).
+    /// Absent from summaries written before 2026-12-23.
+    #[serde(default)]
+    pub matching_net_moments_cycle_share: Option<f64>,
 }
 
 /// The summary of one revolution.
@@ -308,23 +319,43 @@ pub fn summarise(sys: &System, samples: &[Sample], derived: &[Derived]) -> Revol
                     net: pos + neg,
                 });
             }
+            // Time shares by the trapezoidal rule over the samples (each interval's two ends
+            // count half each): active (activation, and the seed's excitation-plus-decay
+            // window), matching, and their overlaps.
             let (mut active_t, mut match_t) = (0.0, 0.0);
+            let (mut window_t, mut window_match_t) = (0.0, 0.0);
+            let (mut cycle_t, mut cycle_match_t) = (0.0, 0.0);
             for i in 1..samples.len() {
                 let dt = times[i] - times[i - 1];
                 for k in [i - 1, i] {
-                    if samples[k].activation[id] >= ACTIVE_THRESHOLD {
+                    let all_match = crossed.iter().all(|&j| {
+                        derived[k].muscle_joint_moment[id][j] * derived[k].net_moment[leg][j] > 0.0
+                    });
+                    let active = samples[k].activation[id] >= ACTIVE_THRESHOLD;
+                    let in_window = active || samples[k].excitation[id] >= ACTIVE_THRESHOLD;
+                    cycle_t += 0.5 * dt;
+                    if all_match {
+                        cycle_match_t += 0.5 * dt;
+                    }
+                    if active {
                         active_t += 0.5 * dt;
-                        let all_match = crossed.iter().all(|&j| {
-                            derived[k].muscle_joint_moment[id][j] * derived[k].net_moment[leg][j]
-                                > 0.0
-                        });
                         if all_match {
                             match_t += 0.5 * dt;
+                        }
+                    }
+                    if in_window {
+                        window_t += 0.5 * dt;
+                        if all_match {
+                            window_match_t += 0.5 * dt;
                         }
                     }
                 }
             }
             ms.matching_torque_share = (active_t > 0.0).then_some(match_t / active_t);
+            ms.matching_torque_share_excitation_window =
+                (window_t > 0.0).then_some(window_match_t / window_t);
+            ms.matching_net_moments_cycle_share =
+                (cycle_t > 0.0).then_some(cycle_match_t / cycle_t);
         }
         out.muscles.insert(label, ms);
     }

@@ -58,6 +58,11 @@ pub struct StudyArgs {
     /// detectable).
     #[arg(long)]
     pub starts: Option<usize>,
+    /// Study two: criteria solved beside ACT10 on every model for their metabolic comparison,
+    /// comma-separated built-in names (e.g. STRESS10,ENERGY, the default; ACT3, FDOT,
+    /// SMOOTH-ENERGY, ...), or `none`.
+    #[arg(long)]
+    pub other_criteria: Option<String>,
     /// Study one: Ipopt's iteration limit of the --criterion solves (the built-in criteria
     /// always use 3000).
     #[arg(long, default_value_t = crate::studies::report::STUDY_MAX_ITER)]
@@ -123,6 +128,51 @@ pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
     Ok(0)
 }
 
+/// Study Two's other criteria from `--other-criteria` (default STRESS10 and ENERGY): each a
+/// built-in name, STRESS and ACT with their exponent appended (`STRESS10`, `ACT3`); `none`
+/// for none.
+pub fn other_criteria(list: Option<&str>) -> Result<Vec<(String, Option<f64>, String)>, String> {
+    let Some(list) = list else {
+        return Ok(study_two::default_other_criteria());
+    };
+    if list.trim() == "none" {
+        return Ok(Vec::new());
+    }
+    let mut out: Vec<(String, Option<f64>, String)> = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        let parsed = ["STRESS", "ACT"]
+            .iter()
+            .find_map(|p| {
+                name.strip_prefix(p)
+                    .filter(|e| !e.is_empty())
+                    .map(|e| (p.to_string(), e.parse::<f64>()))
+            })
+            .map(|(p, e)| match e {
+                Ok(x) if x.is_finite() && x > 0.0 => Ok((p, Some(x))),
+                _ => Err(()),
+            })
+            .unwrap_or_else(|| {
+                ["TRACKING", "ENERGY", "SMOOTH-ENERGY", "FDOT"]
+                    .contains(&name)
+                    .then(|| (name.to_string(), None))
+                    .ok_or(())
+            })
+            .map_err(|_| {
+                format!(
+                    "--other-criteria: unknown criterion {name:?} (built-in names: STRESS<p>, ACT<p>, TRACKING, ENERGY, SMOOTH-ENERGY, FDOT; or none)"
+                )
+            })?;
+        if name == "ACT10" {
+            return Err("--other-criteria: ACT10 is the study's own criterion".into());
+        }
+        if out.iter().any(|c| c.2 == name) {
+            return Err(format!("--other-criteria: {name} is listed twice"));
+        }
+        out.push((parsed.0, parsed.1, name.to_string()));
+    }
+    Ok(out)
+}
+
 /// Study Two's four models for the base model `base` = `<dir>/<stem>.toml`, labelled by their
 /// role (`standard` for the base, then `rect10`, `hams10`, `gast10`): the designs
 /// `<dir>/<stem>_<design>.toml`, or, for a base whose stem is `standard` (the shipped model),
@@ -184,6 +234,9 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
     }
     match args.which.as_str() {
         "one" => {
+            if args.other_criteria.is_some() || args.models_dir.is_some() {
+                return Err("--other-criteria and --models-dir apply to study two only".into());
+            }
             let model = match &args.model {
                 Some(m) => m.clone(),
                 None => crate::paths::shipped("models/standard.toml", "--model")?,
@@ -230,6 +283,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 workers,
                 starts: args.starts.unwrap_or(study_two::DEFAULT_STARTS),
                 seed: args.seed,
+                other_criteria: other_criteria(args.other_criteria.as_deref())?,
             })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),
@@ -239,6 +293,26 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
 #[cfg(test)]
 mod tests {
     use super::study_two_models;
+
+    #[test]
+    fn other_criteria_are_parsed_and_bad_names_refused() {
+        use super::other_criteria;
+        let d = other_criteria(None).unwrap();
+        assert_eq!(
+            d.iter().map(|c| c.2.as_str()).collect::<Vec<_>>(),
+            ["STRESS10", "ENERGY"]
+        );
+        assert_eq!(d[0].0, "STRESS");
+        assert_eq!(d[0].1, Some(10.0));
+        assert!(other_criteria(Some("none")).unwrap().is_empty());
+        let c = other_criteria(Some("ACT3, FDOT")).unwrap();
+        assert_eq!(c[0], ("ACT".to_string(), Some(3.0), "ACT3".to_string()));
+        assert_eq!(c[1], ("FDOT".to_string(), None, "FDOT".to_string()));
+        for bad in ["MAGIC", "STRESSx", "ACT-1", "ACT10", "ENERGY,ENERGY", ""] {
+            let e = other_criteria(Some(bad)).unwrap_err();
+            assert!(e.starts_with("--other-criteria"), "{bad}: {e}");
+        }
+    }
 
     #[test]
     fn study_two_finds_each_base_models_designs_beside_it() {

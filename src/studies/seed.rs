@@ -182,6 +182,9 @@ pub struct StudyTwoSeed {
     pub net_ce_work_per_leg_j: Quoted,
     /// The measured force effectiveness the seed cites [%].
     pub experimental_force_effectiveness_pct: Quoted,
+    /// The seed's upper bound on the share of the pedal cycle in which both net joint moments
+    /// have the directions of a biarticular muscle's own moments [%] (every muscle).
+    pub matching_net_moments_cycle_max_pct: Quoted,
     pub designs: Vec<DesignSeed>,
     pub matching_torque: Vec<MatchingSeed>,
     pub muscles: Vec<MuscleSeed>,
@@ -292,6 +295,10 @@ fn check(r: &SeedResults) -> Result<(), SeedError> {
         (
             "study_two.experimental_force_effectiveness_pct".into(),
             &r.study_two.experimental_force_effectiveness_pct,
+        ),
+        (
+            "study_two.matching_net_moments_cycle_max_pct".into(),
+            &r.study_two.matching_net_moments_cycle_max_pct,
         ),
     ];
     let names = ["crank_torque", "pedal_angle", "hip", "knee", "ankle"];

@@ -27,6 +27,25 @@ pub struct StudyTwoOptions {
     /// decides whether a difference is detectable.
     pub starts: usize,
     pub seed: u64,
+    /// Criteria solved beside ACT10 on every model, from the same starts, for their metabolic
+    /// comparison (preset, exponent, label; the seed's issue asks for STRESS10 and ENERGY).
+    pub other_criteria: Vec<(String, Option<f64>, String)>,
+}
+
+/// The criteria Study Two solves beside ACT10 by default: STRESS10 and ENERGY.
+pub fn default_other_criteria() -> Vec<(String, Option<f64>, String)> {
+    vec![
+        ("STRESS".into(), Some(10.0), "STRESS10".into()),
+        ("ENERGY".into(), None, "ENERGY".into()),
+    ]
+}
+
+/// A criterion other than ACT10, solved on every model from the study's starts.
+struct OtherCriterion {
+    label: String,
+    starts: Vec<super::starts::StartsFile>,
+    /// Each model's best start, in the models' order.
+    runs: Vec<StudyRun>,
 }
 
 /// Default starts per model of Study Two.
@@ -197,6 +216,12 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         starts_files.push(f);
     }
     let runs = runs_best;
+    let mut others = Vec::new();
+    for (preset, exponent, label) in &o.other_criteria {
+        others.push(solve_other_criterion(
+            o, preset, *exponent, label, &work, &gate_runs, &gate_dir,
+        )?);
+    }
     let trajectory_dir = gate_dir.join(&o.models[0].0);
     let (crank, hip) = read_series(&trajectory_dir, "hip_angle_deg_r")?;
     let (_, knee) = read_series(&trajectory_dir, "knee_angle_deg_r")?;
@@ -329,6 +354,9 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         ie.page()
     );
     md.push_str(&starts_section(&starts_files, o.starts, o.seed));
+    if !others.is_empty() {
+        md.push_str(&other_criteria_section(&others, o.starts));
+    }
     md.push_str(&super::gate::section(
         &runs[0].label,
         &gate_runs[0].summary,
@@ -482,8 +510,10 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     );
     let _ = writeln!(
         md,
-        "Energy at a joint = ∫ (muscle's moment at that joint × joint angular velocity) dt, split into generation (+) and absorption (−). Matching-torque share = fraction of the muscle's active time (activation ≥ {}) during which both net joint moments have the signs of the muscle's own moments (seed Fig. 7.5).\n",
-        crate::analysis::ACTIVE_THRESHOLD
+        "Energy at a joint = ∫ (muscle's moment at that joint × joint angular velocity) dt, split into generation (+) and absorption (−). Matching-torque share = fraction of the muscle's active time during which both net joint moments have the signs of the muscle's own moments (seed Fig. 7.5), with active time counted two ways: activation ≥ {thr}, and the seed's window — its excitation block plus the activation's decay after it (Fig. 7.5's red and orange bars), for continuous excitations every instant with excitation or activation ≥ {thr}. Matching net moments = fraction of the whole cycle in which both net joint moments have the muscle's directions, active or not (Fig. 7.5's blue bars; the seed: no more than {cycle:.0} % for each muscle, {}).\n",
+        seed.matching_net_moments_cycle_max_pct.page(),
+        thr = crate::analysis::ACTIVE_THRESHOLD,
+        cycle = seed.matching_net_moments_cycle_max_pct.value
     );
     let _ = writeln!(
         md,
@@ -495,8 +525,10 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             "+ [J]",
             "− [J]",
             "net [J]",
-            "matching-torque share",
-            "seed share"
+            "matching-torque share (activation)",
+            "matching-torque share (seed's window)",
+            "seed share",
+            "matching net moments (share of the cycle)"
         ])
     );
     for r in &runs {
@@ -530,7 +562,21 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                             String::new()
                         },
                         if k == 0 {
+                            m.matching_torque_share_excitation_window
+                                .map(|s| format!("{:.1} %", 100.0 * s))
+                                .unwrap_or("–".into())
+                        } else {
+                            String::new()
+                        },
+                        if k == 0 {
                             seed_share.clone().unwrap_or("–".into())
+                        } else {
+                            String::new()
+                        },
+                        if k == 0 {
+                            m.matching_net_moments_cycle_share
+                                .map(|s| format!("{:.1} %", 100.0 * s))
+                                .unwrap_or("–".into())
                         } else {
                             String::new()
                         },
@@ -723,6 +769,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                 100.0 * st.summary.revolution.force_effectiveness[0]
             );
         }
+        let seed_cycle_max = seed.matching_net_moments_cycle_max_pct.value;
         for m in &seed.matching_torque {
             let (name, seed) = (m.muscle.as_str(), m.share_pct.value);
             let muscle = st.summary.revolution.muscles.get(&format!("{name}_r"));
@@ -732,10 +779,19 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                     .iter()
                     .map(|[a, b]| (b - a).rem_euclid(360.0))
                     .sum();
+                let window = m
+                    .matching_torque_share_excitation_window
+                    .map(|s| format!("{:.1} %", 100.0 * s))
+                    .unwrap_or("–".into());
+                let cycle = m
+                    .matching_net_moments_cycle_share
+                    .map(|s| format!("{:.1} %", 100.0 * s))
+                    .unwrap_or("–".into());
                 let _ = writeln!(
                     md,
-                    "- standard {name}: matching-torque share {:.1} % of its active time against the seed's {seed:.1} %. Our share counts every instant with activation ≥ 0.05; this muscle is active over {active:.0}° of the revolution at a peak activation of {:.2}, which is the denominator of the share. The seed's definition of active time (its excitation blocks) is not given numerically, so the two shares are not strictly like for like.",
+                    "- standard {name}: matching-torque share {:.1} % of its active time (activation ≥ 0.05; {window} over the seed's window of excitation plus decay) against the seed's {seed:.1} %; its two net joint moments have its directions over {cycle} of the cycle against the seed's at most {:.0} %. This muscle is active over {active:.0}° of the revolution at a peak activation of {:.2}, which is the denominator of the share. Continuous excitations have no blocks, so the seed's window is our analogue of it, not the same thing.",
                     100.0 * share,
+                    seed_cycle_max,
                     m.peak_activation
                 );
             }
@@ -767,6 +823,155 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
 /// model's (the first run), with the difference; a muscle split into a uniarticular pair
 /// (`RECT_HIP` + `RECT_KNEE`) gets the pair's sum in the biarticular muscle's row and a row
 /// for each part (seed Table 7.2 and Fig. 7.3, which give these per muscle and per pair).
+/// Solve `preset` (with `exponent`) on every model from the study's starts (the default
+/// guess, the model's TRACKING optimum, perturbed default guesses), into `<work>/<label>/<model>`,
+/// and keep each model's best converged start.
+fn solve_other_criterion(
+    o: &StudyTwoOptions,
+    preset: &str,
+    exponent: Option<f64>,
+    label: &str,
+    work: &Path,
+    gate_runs: &[StudyRun],
+    gate_dir: &Path,
+) -> Result<OtherCriterion, StudyError> {
+    let root = work.join(label);
+    let mut jobs = Vec::new();
+    let mut plans = Vec::new();
+    for (k, (model, path)) in o.models.iter().enumerate() {
+        let others: Vec<(String, PathBuf)> = if gate_runs[k].summary.converged {
+            vec![("TRACKING".to_string(), gate_dir.join(model))]
+        } else {
+            Vec::new()
+        };
+        let plan = super::starts::plan_starts(model, &others, o.starts, o.seed);
+        for p in &plan {
+            let mut job = SolveJob::preset(
+                format!("{model} {label} start {} ({})", p.index, p.description),
+                path.clone(),
+                preset,
+                exponent,
+                o.nodes,
+                super::starts::folder_in(&root.join(model), &p.folder),
+            );
+            job.guess = p.guess.clone();
+            jobs.push(job);
+        }
+        plans.push(plan);
+    }
+    eprintln!(
+        "study two: solving {label} on {} models ({} start{} each)",
+        o.models.len(),
+        o.starts,
+        if o.starts == 1 { "" } else { "s" }
+    );
+    run_jobs(&jobs, &o.workers)?;
+    let mut starts = Vec::new();
+    let mut runs = Vec::new();
+    for ((model, _), plan) in o.models.iter().zip(&plans) {
+        let dir = root.join(model);
+        let start_runs = plan
+            .iter()
+            .map(|p| super::report::load_run(&super::starts::folder_in(&dir, &p.folder), model))
+            .collect::<Result<Vec<_>, _>>()?;
+        let f = super::starts::StartsFile::of(model, plan, &start_runs, |r| {
+            super::study_one::table_average(&r.summary)
+        });
+        crate::io::json::write_json_pretty(dir.join(super::starts::STARTS_FILE), &f)?;
+        runs.push(super::report::load_run(&f.best_dir(&dir), model)?);
+        starts.push(f);
+    }
+    Ok(OtherCriterion {
+        label: label.to_string(),
+        starts,
+        runs,
+    })
+}
+
+/// The metabolic comparison under the other criteria: per model its best start's metabolic
+/// power, the difference from the standard model (the first), the spread over its starts and
+/// the verdict by the study's detectability rule, force effectiveness and RMSD.
+fn other_criteria_section(others: &[OtherCriterion], starts: usize) -> String {
+    let mut md = String::new();
+    let labels: Vec<&str> = others.iter().map(|c| c.label.as_str()).collect();
+    let _ = writeln!(
+        md,
+        "## The designs under other criteria: {}\n",
+        labels.join(", ")
+    );
+    let _ = writeln!(
+        md,
+        "The seed compared the designs under ACT10 only. Here every model is also solved under {} from the same {starts} start{} as ACT10 (`<criterion>/<model>/`, `starts.json` in each); the best converged start is the row, and the verdict follows the same rule (a difference beyond {DETECTABLE_FACTOR} × the two models' summed spreads of metabolic power). The realism gate and the analyses below are ACT10's.\n",
+        labels.join(" and "),
+        if starts == 1 { "" } else { "s" }
+    );
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&[
+            "criterion",
+            "model",
+            "status",
+            "whole-body metabolic power [W]",
+            "Δ vs standard",
+            "spread over starts [W]",
+            "verdict",
+            "force effectiveness (right)",
+            "RMSD average [SD]"
+        ])
+    );
+    for c in others {
+        let spread = |k: usize| {
+            c.starts[k]
+                .spread(|r| r.metabolic_power_w)
+                .map_or(f64::NAN, |s| s.max - s.min)
+        };
+        let base = c.runs[0].summary.metabolic_power_w;
+        for (k, r) in c.runs.iter().enumerate() {
+            let s = &r.summary;
+            let delta = s.metabolic_power_w - base;
+            let verdict = if k == 0 {
+                "–".to_string()
+            } else if !(c.starts[0].any_converged() && c.starts[k].any_converged()) {
+                "not compared (no converged start)".to_string()
+            } else {
+                detectable(
+                    delta,
+                    spread(0),
+                    spread(k),
+                    c.starts[0].converged() > 1 && c.starts[k].converged() > 1,
+                )
+            };
+            let _ = writeln!(
+                md,
+                "{}",
+                row(&[
+                    c.label.clone(),
+                    r.label.clone(),
+                    if s.converged {
+                        "optimal".to_string()
+                    } else {
+                        s.status.clone()
+                    },
+                    format!("{:.1}", s.metabolic_power_w),
+                    format!("{:+.1} %", 100.0 * delta / base),
+                    format!(
+                        "{:.1} ({} of {} converged)",
+                        spread(k),
+                        c.starts[k].converged(),
+                        starts
+                    ),
+                    verdict,
+                    format!("{:.1} %", 100.0 * s.revolution.force_effectiveness[0]),
+                    format!("{:.3}", super::study_one::table_average(s)),
+                ])
+            );
+        }
+    }
+    let _ = writeln!(md);
+    md
+}
+
 /// The starts of every model: what each started from and reached, and the spread.
 fn starts_section(files: &[super::starts::StartsFile], starts: usize, seed: u64) -> String {
     let mut md = String::new();
