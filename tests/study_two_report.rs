@@ -221,7 +221,72 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     starts(&out, &report, &models);
     matching_shares(&out, &report, &models);
     other_criteria(&out, &report, &models);
+    agreement(&out);
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--compare-with`: a second study (two starts, ACT10 only) sets its verdicts beside the
+/// first study's, design by design; "same conclusion" follows from the two verdicts, and a
+/// directory that is not a finished study is refused before any solve.
+fn agreement(first: &Path) {
+    let second = first.with_extension("second");
+    let _ = std::fs::remove_dir_all(&second);
+    pedalopt_ok([
+        "study",
+        "two",
+        "--nodes",
+        "6",
+        "--starts",
+        "2",
+        "--other-criteria",
+        "none",
+        "--compare-with",
+        first.to_str().unwrap(),
+        "--out",
+        second.to_str().unwrap(),
+    ]);
+    let report = std::fs::read_to_string(second.join("report.md")).unwrap();
+    assert!(!report.contains("## The designs under other criteria"));
+    let rows = table(
+        &report,
+        "| design | this study | the other study | same conclusion |",
+    );
+    assert_eq!(rows.len(), 3, "{rows:?}");
+    let class = |cell: &str| -> String {
+        let verdict = cell.split_once(", ").unwrap().1;
+        if verdict.starts_with("no detectable") {
+            "none".into()
+        } else {
+            verdict.split(' ').next().unwrap().to_string()
+        }
+    };
+    let mut same = 0;
+    for r in &rows {
+        let expected = class(&r[1]) == class(&r[2]);
+        assert_eq!(r[3], if expected { "yes" } else { "no" }, "{r:?}");
+        same += usize::from(expected);
+    }
+    assert!(
+        report.contains(&format!(
+            "reach the same conclusion for {same} of 3 designs"
+        )),
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&second);
+    // Not a study: refused, nothing written.
+    let bad = support::cli::pedalopt([
+        "study",
+        "two",
+        "--nodes",
+        "6",
+        "--compare-with",
+        "/nonexistent-study",
+        "--out",
+        second.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2), "{}", support::cli::stderr(&bad));
+    assert!(support::cli::stderr(&bad).contains("--compare-with /nonexistent-study"));
+    assert!(!second.exists());
 }
 
 /// STRESS10 and ENERGY (the default other criteria) on every model from five starts each: one

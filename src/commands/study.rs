@@ -58,6 +58,10 @@ pub struct StudyArgs {
     /// detectable).
     #[arg(long)]
     pub starts: Option<usize>,
+    /// Study two: a finished Study Two (e.g. of another base model) whose ACT10 verdicts the
+    /// report sets beside this study's, design by design.
+    #[arg(long)]
+    pub compare_with: Option<PathBuf>,
     /// Study two: criteria solved beside ACT10 on every model for their metabolic comparison,
     /// comma-separated built-in names (e.g. STRESS10,ENERGY, the default; ACT3, FDOT,
     /// SMOOTH-ENERGY, ...), or `none`.
@@ -234,8 +238,14 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
     }
     match args.which.as_str() {
         "one" => {
-            if args.other_criteria.is_some() || args.models_dir.is_some() {
-                return Err("--other-criteria and --models-dir apply to study two only".into());
+            if args.other_criteria.is_some()
+                || args.models_dir.is_some()
+                || args.compare_with.is_some()
+            {
+                return Err(
+                    "--other-criteria, --models-dir and --compare-with apply to study two only"
+                        .into(),
+                );
             }
             let model = match &args.model {
                 Some(m) => m.clone(),
@@ -284,6 +294,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 starts: args.starts.unwrap_or(study_two::DEFAULT_STARTS),
                 seed: args.seed,
                 other_criteria: other_criteria(args.other_criteria.as_deref())?,
+                compare_with: args.compare_with.clone(),
             })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),

@@ -30,6 +30,117 @@ pub struct StudyTwoOptions {
     /// Criteria solved beside ACT10 on every model, from the same starts, for their metabolic
     /// comparison (preset, exponent, label; the seed's issue asks for STRESS10 and ENERGY).
     pub other_criteria: Vec<(String, Option<f64>, String)>,
+    /// A finished Study Two (another base model's) whose ACT10 verdicts this report sets beside
+    /// its own, design by design.
+    pub compare_with: Option<PathBuf>,
+}
+
+/// One model's ACT10 result in a Study Two directory: the best start's metabolic power, the
+/// spread over its converged starts, how many converged, and the model's name.
+struct StoredModel {
+    metabolic_w: f64,
+    spread_w: f64,
+    converged: usize,
+    model_name: String,
+}
+
+/// Read `<dir>/<label>/starts.json` and its best start's `summary.json` of a finished study.
+fn stored_model(dir: &Path, label: &str) -> Result<StoredModel, StudyError> {
+    let folder = dir.join(label);
+    let f: super::starts::StartsFile =
+        crate::io::json::read_json(folder.join(super::starts::STARTS_FILE))?;
+    let run = super::report::load_run(&f.best_dir(&folder), label)?;
+    Ok(StoredModel {
+        metabolic_w: run.summary.metabolic_power_w,
+        spread_w: f
+            .spread(|r| r.metabolic_power_w)
+            .map_or(f64::NAN, |s| s.max - s.min),
+        converged: f.converged(),
+        model_name: run
+            .summary
+            .provenance
+            .as_ref()
+            .and_then(|p| {
+                Path::new(&p.model_path)
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().to_string())
+            })
+            .unwrap_or_else(|| run.summary.model.clone()),
+    })
+}
+
+/// The first word of a verdict: `cheaper`, `costlier` or `no detectable difference`.
+fn verdict_class(v: &str) -> &str {
+    if v.starts_with("no detectable") {
+        "no detectable difference"
+    } else {
+        v.split(' ').next().unwrap_or(v)
+    }
+}
+
+/// This study's ACT10 verdicts beside those of the finished study in `other`, per design.
+fn agreement_section(
+    labels: &[&str],
+    this: &[StoredModel],
+    other_dir: &Path,
+) -> Result<String, StudyError> {
+    let other: Vec<StoredModel> = labels
+        .iter()
+        .map(|l| stored_model(other_dir, l))
+        .collect::<Result<_, _>>()?;
+    let verdict = |m: &[StoredModel], k: usize| {
+        detectable(
+            m[k].metabolic_w - m[0].metabolic_w,
+            m[0].spread_w,
+            m[k].spread_w,
+            m[0].converged > 1 && m[k].converged > 1,
+        )
+    };
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Agreement with the study in `{}`\n",
+        other_dir.display()
+    );
+    let _ = writeln!(
+        md,
+        "ACT10, each design against its own base model (this study: `{}`; the other: `{}`), each verdict by this study's rule from that study's own starts.\n",
+        this[0].model_name, other[0].model_name
+    );
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&["design", "this study", "the other study", "same conclusion"])
+    );
+    let mut agree = 0;
+    for k in 1..labels.len() {
+        let cell = |m: &[StoredModel]| {
+            format!(
+                "{:+.1} %, {}",
+                100.0 * (m[k].metabolic_w - m[0].metabolic_w) / m[0].metabolic_w,
+                verdict(m, k)
+            )
+        };
+        let (a, b) = (verdict(this, k), verdict(&other, k));
+        let same = verdict_class(&a) == verdict_class(&b);
+        agree += usize::from(same);
+        let _ = writeln!(
+            md,
+            "{}",
+            row(&[
+                labels[k].to_string(),
+                cell(this),
+                cell(&other),
+                if same { "yes".into() } else { "no".into() },
+            ])
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nThe two studies reach the same conclusion for {agree} of {} designs.\n",
+        labels.len() - 1
+    );
+    Ok(md)
 }
 
 /// The criteria Study Two solves beside ACT10 by default: STRESS10 and ENERGY.
@@ -113,6 +224,17 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     crate::commands::solve::check_nodes_capped(o.nodes).map_err(StudyError::Command)?;
     // The study directory is complete or absent: written into a temporary sibling, renamed
     // into place at the end; an existing one is replaced only with --force.
+    // A study to compare with is read first, so that a wrong directory fails before any solve.
+    if let Some(other) = &o.compare_with {
+        for (label, _) in &o.models {
+            stored_model(other, label).map_err(|e| {
+                StudyError::Command(format!(
+                    "--compare-with {}: not a finished Study Two with the model {label}: {e}",
+                    other.display()
+                ))
+            })?;
+        }
+    }
     let result_dir = crate::io::result_dir::ResultDir::prepare(&o.out, o.force, "--out")?;
     let work = result_dir.path().to_path_buf();
     let mut muscle_lists: Vec<Vec<String>> = Vec::new();
@@ -200,22 +322,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         );
         run_jobs(&more, &o.workers)?;
     }
-    let mut starts_files = Vec::new();
-    let mut runs_best = Vec::new();
-    for ((label, _), plan) in o.models.iter().zip(&plans) {
-        let dir = work.join(label);
-        let start_runs = plan
-            .iter()
-            .map(|p| super::report::load_run(&super::starts::folder_in(&dir, &p.folder), label))
-            .collect::<Result<Vec<_>, _>>()?;
-        let f = super::starts::StartsFile::of(label, plan, &start_runs, |r| {
-            super::study_one::table_average(&r.summary)
-        });
-        crate::io::json::write_json_pretty(dir.join(super::starts::STARTS_FILE), &f)?;
-        runs_best.push(super::report::load_run(&f.best_dir(&dir), label)?);
-        starts_files.push(f);
-    }
-    let runs = runs_best;
+    let (starts_files, runs) = best_of_starts(&o.models, &plans, &work)?;
     let mut others = Vec::new();
     for (preset, exponent, label) in &o.other_criteria {
         others.push(solve_other_criterion(
@@ -356,6 +463,14 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     md.push_str(&starts_section(&starts_files, o.starts, o.seed));
     if !others.is_empty() {
         md.push_str(&other_criteria_section(&others, o.starts));
+    }
+    if let Some(other_dir) = &o.compare_with {
+        let labels: Vec<&str> = o.models.iter().map(|(l, _)| l.as_str()).collect();
+        let this: Vec<StoredModel> = labels
+            .iter()
+            .map(|l| stored_model(&work, l))
+            .collect::<Result<_, _>>()?;
+        md.push_str(&agreement_section(&labels, &this, other_dir)?);
     }
     md.push_str(&super::gate::section(
         &runs[0].label,
@@ -866,26 +981,37 @@ fn solve_other_criterion(
         if o.starts == 1 { "" } else { "s" }
     );
     run_jobs(&jobs, &o.workers)?;
-    let mut starts = Vec::new();
-    let mut runs = Vec::new();
-    for ((model, _), plan) in o.models.iter().zip(&plans) {
-        let dir = root.join(model);
-        let start_runs = plan
-            .iter()
-            .map(|p| super::report::load_run(&super::starts::folder_in(&dir, &p.folder), model))
-            .collect::<Result<Vec<_>, _>>()?;
-        let f = super::starts::StartsFile::of(model, plan, &start_runs, |r| {
-            super::study_one::table_average(&r.summary)
-        });
-        crate::io::json::write_json_pretty(dir.join(super::starts::STARTS_FILE), &f)?;
-        runs.push(super::report::load_run(&f.best_dir(&dir), model)?);
-        starts.push(f);
-    }
+    let (starts, runs) = best_of_starts(&o.models, &plans, &root)?;
     Ok(OtherCriterion {
         label: label.to_string(),
         starts,
         runs,
     })
+}
+
+/// Every model's solved starts under `<root>/<model>/`: its `starts.json` written, and its best
+/// converged start loaded (in the models' order).
+fn best_of_starts(
+    models: &[(String, PathBuf)],
+    plans: &[Vec<super::starts::StartPlan>],
+    root: &Path,
+) -> Result<(Vec<super::starts::StartsFile>, Vec<StudyRun>), StudyError> {
+    let mut files = Vec::new();
+    let mut best = Vec::new();
+    for ((label, _), plan) in models.iter().zip(plans) {
+        let dir = root.join(label);
+        let start_runs = plan
+            .iter()
+            .map(|p| super::report::load_run(&super::starts::folder_in(&dir, &p.folder), label))
+            .collect::<Result<Vec<_>, _>>()?;
+        let f = super::starts::StartsFile::of(label, plan, &start_runs, |r| {
+            super::study_one::table_average(&r.summary)
+        });
+        crate::io::json::write_json_pretty(dir.join(super::starts::STARTS_FILE), &f)?;
+        best.push(super::report::load_run(&f.best_dir(&dir), label)?);
+        files.push(f);
+    }
+    Ok((files, best))
 }
 
 /// The metabolic comparison under the other criteria: per model its best start's metabolic
