@@ -142,20 +142,26 @@ fn read_anneal_report(dir: &Path) -> Option<serde_json::Value> {
 /// A criterion from a summary label: a preset name (`ACT`, `SMOOTH-ENERGY`, …) or a preset
 /// with its exponent appended (`ACT10`, `STRESS2`).
 pub fn criterion_from_label(label: &str) -> Result<CriterionConfig, String> {
-    if let Ok(c) = CriterionConfig::preset(label, None) {
-        return Ok(c);
+    match preset_from_label(label) {
+        Some((preset, exponent)) => Ok(CriterionConfig::preset(&preset, exponent)?),
+        None => Err(format!(
+            "cannot rebuild criterion {label:?} from its label; give --criterion"
+        )),
+    }
+}
+
+/// The preset and exponent a label names: a preset name as it is (`ACT`, `SMOOTH-ENERGY`, …,
+/// no exponent) or `STRESS`/`ACT` with the number appended to it (`ACT10` → `ACT`, 10). The
+/// exponent is not checked here (`CriterionConfig::preset` does that).
+pub fn preset_from_label(label: &str) -> Option<(String, Option<f64>)> {
+    if CriterionConfig::preset(label, None).is_ok() {
+        return Some((label.to_string(), None));
     }
     let upper = label.to_uppercase();
-    for base in ["STRESS", "ACT"] {
-        if let Some(rest) = upper.strip_prefix(base)
-            && let Ok(p) = rest.parse::<f64>()
-        {
-            return Ok(CriterionConfig::preset(base, Some(p))?);
-        }
-    }
-    Err(format!(
-        "cannot rebuild criterion {label:?} from its label; give --criterion"
-    ))
+    ["STRESS", "ACT"].iter().find_map(|base| {
+        let p = upper.strip_prefix(base)?.parse::<f64>().ok()?;
+        Some((base.to_string(), Some(p)))
+    })
 }
 
 /// On–off intervals (crank degrees of the right pedal, [0, 360)) where `value(i)` is at or

@@ -144,24 +144,14 @@ pub fn other_criteria(list: Option<&str>) -> Result<Vec<(String, Option<f64>, St
     }
     let mut out: Vec<(String, Option<f64>, String)> = Vec::new();
     for name in list.split(',').map(str::trim) {
-        let parsed = ["STRESS", "ACT"]
-            .iter()
-            .find_map(|p| {
-                name.strip_prefix(p)
-                    .filter(|e| !e.is_empty())
-                    .map(|e| (p.to_string(), e.parse::<f64>()))
+        let parsed = super::compare::preset_from_label(name)
+            // Names as the study labels them: upper case, STRESS and ACT with their exponent.
+            .filter(|(preset, exponent)| {
+                name == name.to_uppercase()
+                    && (exponent.is_some() || !matches!(preset.as_str(), "STRESS" | "ACT"))
+                    && crate::criteria::CriterionConfig::preset(preset, *exponent).is_ok()
             })
-            .map(|(p, e)| match e {
-                Ok(x) if x.is_finite() && x > 0.0 => Ok((p, Some(x))),
-                _ => Err(()),
-            })
-            .unwrap_or_else(|| {
-                ["TRACKING", "ENERGY", "SMOOTH-ENERGY", "FDOT"]
-                    .contains(&name)
-                    .then(|| (name.to_string(), None))
-                    .ok_or(())
-            })
-            .map_err(|_| {
+            .ok_or_else(|| {
                 format!(
                     "--other-criteria: unknown criterion {name:?} (built-in names: STRESS<p>, ACT<p>, TRACKING, ENERGY, SMOOTH-ENERGY, FDOT; or none)"
                 )

@@ -41,10 +41,9 @@ pub fn document(
          ACT10 and STRESS10, which `pedalopt study one` reports.\n"
     );
     for (k, (path, sys)) in models.iter().enumerate() {
-        let reference = crate::outputs::load_reference(None, sys.model.crank_length)
-            .map_err(|e| e.to_string())?;
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
         let _ = writeln!(s, "<!-- {path} -->");
-        s.push_str(&crate::validation::model_report(sys, &reference).map_err(|e| e.to_string())?);
+        s.push_str(&crate::validation::model_report(sys, &reference)?);
         if let Some((nodes, runs)) = predictions {
             let numbers = super::validate_predictions::reference_numbers(&reference);
             s.push('\n');

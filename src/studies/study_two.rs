@@ -291,15 +291,9 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     if o.starts == 0 {
         return Err(StudyError::Starts(0));
     }
-    let mut plans = Vec::new();
+    let plans = start_plans(o, &gate_runs, &gate_dir);
     let mut more = Vec::new();
-    for (k, (label, path)) in o.models.iter().enumerate() {
-        let others: Vec<(String, PathBuf)> = if gate_runs[k].summary.converged {
-            vec![("TRACKING".to_string(), gate_dir.join(label))]
-        } else {
-            Vec::new()
-        };
-        let plan = super::starts::plan_starts(label, &others, o.starts, o.seed);
+    for ((label, path), plan) in o.models.iter().zip(&plans) {
         for p in &plan[1..] {
             let mut job = SolveJob::preset(
                 format!("{label} start {} ({})", p.index, p.description),
@@ -312,7 +306,6 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             job.guess = p.guess.clone();
             more.push(job);
         }
-        plans.push(plan);
     }
     if !more.is_empty() {
         eprintln!(
@@ -951,16 +944,10 @@ fn solve_other_criterion(
     gate_dir: &Path,
 ) -> Result<OtherCriterion, StudyError> {
     let root = work.join(label);
+    let plans = start_plans(o, gate_runs, gate_dir);
     let mut jobs = Vec::new();
-    let mut plans = Vec::new();
-    for (k, (model, path)) in o.models.iter().enumerate() {
-        let others: Vec<(String, PathBuf)> = if gate_runs[k].summary.converged {
-            vec![("TRACKING".to_string(), gate_dir.join(model))]
-        } else {
-            Vec::new()
-        };
-        let plan = super::starts::plan_starts(model, &others, o.starts, o.seed);
-        for p in &plan {
+    for ((model, path), plan) in o.models.iter().zip(&plans) {
+        for p in plan {
             let mut job = SolveJob::preset(
                 format!("{model} {label} start {} ({})", p.index, p.description),
                 path.clone(),
@@ -972,7 +959,6 @@ fn solve_other_criterion(
             job.guess = p.guess.clone();
             jobs.push(job);
         }
-        plans.push(plan);
     }
     eprintln!(
         "study two: solving {label} on {} models ({} start{} each)",
@@ -987,6 +973,27 @@ fn solve_other_criterion(
         starts,
         runs,
     })
+}
+
+/// Every model's starts (`super::starts::plan_starts`): the default guess, the model's TRACKING
+/// optimum from the realism gate when it converged, then perturbed default guesses.
+fn start_plans(
+    o: &StudyTwoOptions,
+    gate_runs: &[StudyRun],
+    gate_dir: &Path,
+) -> Vec<Vec<super::starts::StartPlan>> {
+    o.models
+        .iter()
+        .zip(gate_runs)
+        .map(|((label, _), gate)| {
+            let others: Vec<(String, PathBuf)> = if gate.summary.converged {
+                vec![("TRACKING".to_string(), gate_dir.join(label))]
+            } else {
+                Vec::new()
+            };
+            super::starts::plan_starts(label, &others, o.starts, o.seed)
+        })
+        .collect()
 }
 
 /// Every model's solved starts under `<root>/<model>/`: its `starts.json` written, and its best
