@@ -8,6 +8,7 @@
 use super::error::CriterionError;
 use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
+use crate::model::ModelParameter;
 use crate::muscle::contraction::{
     contractile_force, tendon_force_hessian, tendon_force_rate, tendon_force_rate_hessian,
 };
@@ -147,6 +148,25 @@ fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError
     Ok(Box::new(Tracking { channels }))
 }
 
+/// ∂/∂(cadence) of an integrand carrying the factor 1/T = cadence/60 and nothing else that
+/// depends on the cadence: `g/c`, its gradient over c (the integrand is evaluated again).
+fn per_revolution_cadence_derivative(
+    term: &dyn Criterion,
+    point: &PointState,
+    grad: &mut [f64],
+) -> f64 {
+    let c = point.system.model.task.cadence_rpm;
+    let g = term.integrand(point, grad);
+    grad.iter_mut().for_each(|d| *d /= c);
+    g / c
+}
+
+/// `Some(0)` with a zero gradient: the integrand does not depend on the parameter.
+fn independent(grad: &mut [f64]) -> Option<f64> {
+    grad.iter_mut().for_each(|d| *d = 0.0);
+    Some(0.0)
+}
+
 /// ACT: `(1/T) Σ_i a_i^p` (Ackermann & van den Bogert 2010; seed eq. 6.7).
 pub struct Activation {
     pub exponent: f64,
@@ -186,6 +206,18 @@ impl Criterion for Activation {
                 p.layout.activation + i,
                 factor * e * (e - 1.0) * a.powf(e - 2.0) / p.period,
             );
+        }
+    }
+    /// Depends on the cadence only (through 1/T); not on F_max, time constants or the frame.
+    fn parameter_derivative(
+        &self,
+        p: &PointState,
+        param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        match param {
+            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
+            _ => independent(grad),
         }
     }
 }
@@ -292,6 +324,15 @@ impl Criterion for Stress {
             }
         }
     }
+    /// F/F_max = f_SE(l̃, L_MTU) does not depend on F_max (nor on any other parameter here).
+    fn parameter_derivative(
+        &self,
+        _p: &PointState,
+        _param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        independent(grad)
+    }
 }
 
 /// ENERGY: `Σ_i Ė_i` with the smoothed Umberger et al. (2003) model [W] (seed eq. 6.3).
@@ -390,6 +431,48 @@ impl Criterion for Metabolic {
             }
         }
     }
+    /// F_max: each muscle's Ė is homogeneous of degree 1 in its F_max (heat rates in W/kg
+    /// times the mass ∝ F_max, work −F_CE v_CE with F_CE ∝ F_max), so ∂Ė_m/∂F_max = Ė_m/F_max
+    /// and the same for its gradient; both legs' muscle m share the parameter. No other
+    /// parameter enters (the integrand is a rate [W], with no 1/T).
+    fn parameter_derivative(
+        &self,
+        p: &PointState,
+        param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        let ModelParameter::MaxForce(m) = param else {
+            return independent(grad);
+        };
+        let n = p.system.n_muscles();
+        let fmax = p.system.model.muscles[m].max_force;
+        let mut full = vec![0.0; grad.len()];
+        let mut g = 0.0;
+        for id in [m, m + n] {
+            let mp = &p.system.model.muscles[m];
+            let ev = &p.muscles[id];
+            let input = EnergeticsInput {
+                excitation: p.excitation(id),
+                activation: p.activation(id),
+                l_norm: p.fibre_length(id),
+                v_norm: p.fibre_velocity(id),
+                ce_force: ev.ce_force,
+                fiso: ev.fiso,
+                d_fiso: ev.d_fiso,
+            };
+            let (rate, _) = energetics::smoothed(mp, &p.system.model.energetics, &input);
+            g += rate.total / fmax;
+        }
+        // The gradient entries of muscle id are grad[4 id .. 4 id + 4] (`dependencies`).
+        self.integrand(p, &mut full);
+        grad.iter_mut().for_each(|d| *d = 0.0);
+        for id in [m, m + n] {
+            for k in 0..4 {
+                grad[4 * id + k] = full[4 * id + k] / fmax;
+            }
+        }
+        Some(g)
+    }
 }
 
 /// The smoothness part of SMOOTH ENERGY: `(ω − ω_avg)²` (Raasch & Zajac 1999; seed eq. 6.4).
@@ -412,6 +495,21 @@ impl Criterion for CrankSpeedDeviation {
     }
     fn add_hessian(&self, p: &PointState, factor: f64, h: &mut LocalHessian) {
         h.add(p.layout.v, p.layout.v, 2.0 * factor);
+    }
+    /// Cadence: ω_avg = 2π c/60, so ∂g/∂c = −2 (ω − ω_avg) 2π/60 and ∂(∂g/∂ω)/∂c = −2 · 2π/60.
+    fn parameter_derivative(
+        &self,
+        p: &PointState,
+        param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        if param != ModelParameter::Cadence {
+            return independent(grad);
+        }
+        let k = 2.0 * std::f64::consts::PI / 60.0;
+        let d = p.x[p.layout.v] - p.mean_crank_speed;
+        grad[0] = -2.0 * k;
+        Some(-2.0 * d * k)
     }
 }
 
@@ -552,6 +650,15 @@ impl Criterion for ForceRate {
             }
         }
     }
+    /// Ḟ/F_max does not depend on F_max (nor on any other parameter here).
+    fn parameter_derivative(
+        &self,
+        _p: &PointState,
+        _param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        independent(grad)
+    }
 }
 
 /// pen4: `(1/T) Σ_legs Σ_joints (M_pass / M_ref)²` — keeps joints away from their passive
@@ -624,6 +731,18 @@ impl Criterion for PassiveMoments {
                     }
                 }
             }
+        }
+    }
+    /// Depends on the cadence only (through 1/T).
+    fn parameter_derivative(
+        &self,
+        p: &PointState,
+        param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        match param {
+            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
+            _ => independent(grad),
         }
     }
 }
@@ -848,6 +967,21 @@ impl Criterion for Tracking {
                     }
                 }
             }
+        }
+    }
+    /// Cadence: through 1/T. Nothing else: the crank-torque channel's simulated value, its
+    /// reference mean and SD are all ∝ the crank length r (the reference is r F_tan of the
+    /// measured forces, built for the model's crank length: `ReferenceSet::new`), so its
+    /// normalised error does not depend on r.
+    fn parameter_derivative(
+        &self,
+        p: &PointState,
+        param: ModelParameter,
+        grad: &mut [f64],
+    ) -> Option<f64> {
+        match param {
+            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
+            _ => independent(grad),
         }
     }
 }

@@ -138,3 +138,86 @@ fn passive_moments_derivatives() {
 fn tracking_derivatives() {
     assert_clean("tracking", 1.0);
 }
+
+/// Every built-in kind's `parameter_derivative` against central differences of its integrand
+/// and gradient over the parameter (the model changed by `ModelParameter::with_value`, the
+/// term rebuilt for it, e.g. the tracking reference for the new crank length), at points of
+/// the default guess, for every parameter of the standard model.
+#[test]
+fn parameter_derivatives_match_central_differences() {
+    use crate::model::ModelParameter;
+    let path = crate::paths::crate_root().join("models/standard.toml");
+    let sys = crate::commands::load_system(&path).unwrap();
+    let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
+    let settings = SolveSettings {
+        criterion: CriterionConfig::preset("ACT", Some(3.0)).unwrap(),
+        intervals: 3,
+        scheme: Scheme::HermiteSimpson,
+        guess: GuessSource::Default,
+        ipopt: Default::default(),
+        mesh_sequence: Vec::new(),
+    };
+    let (nlp, _) = build_nlp(&sys, &settings, &reference).unwrap();
+    let layout = nlp.transcription.dae.layout;
+    let term_for = |sys: &crate::system::System, kind: &str| {
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
+        let lookup = |name: &str| tracked_channel(&reference, name);
+        let cfg = config(kind, 3.0);
+        registry::build(&BuildContext {
+            config: &cfg,
+            index: 0,
+            reference: Some(&lookup),
+        })
+        .unwrap()
+    };
+    let mut checked = 0;
+    for kind in BUILT_IN.iter().map(|k| k.name) {
+        let term = term_for(&sys, kind);
+        let deps = term.dependencies(&sys, &layout);
+        for param in ModelParameter::all(&sys.model) {
+            let v = param.value(&sys.model);
+            let h = 1e-6 * v.abs();
+            let at = |value: f64| {
+                let s = crate::system::System::new(param.with_value(&sys.model, value).unwrap());
+                let t = term_for(&s, kind);
+                let pts: Vec<(f64, Vec<f64>)> = (0..3)
+                    .map(|p| {
+                        let x = layout.point(&nlp.initial, p);
+                        let ps = crate::point::point_state(&s, &layout, x);
+                        let mut g = vec![0.0; deps.len()];
+                        (t.integrand(&ps, &mut g), g)
+                    })
+                    .collect();
+                pts
+            };
+            let (plus, minus) = (at(v + h), at(v - h));
+            for p in 0..3 {
+                let x = layout.point(&nlp.initial, p);
+                let ps = crate::point::point_state(&sys, &layout, x);
+                let mut dgrad = vec![f64::NAN; deps.len()];
+                let dg = term
+                    .parameter_derivative(&ps, param, &mut dgrad)
+                    .unwrap_or_else(|| panic!("{kind}: no derivative for {param:?}"));
+                let fd = (plus[p].0 - minus[p].0) / (2.0 * h);
+                let scale = plus[p].0.abs().max(1e-12) / v.abs();
+                assert!(
+                    (fd - dg).abs() <= 1e-5 * (fd.abs() + scale) + 1e-9,
+                    "{kind} {}: point {p}: dg/dp {dg} vs fd {fd}",
+                    param.name(&sys.model)
+                );
+                for k in 0..deps.len() {
+                    let fdk = (plus[p].1[k] - minus[p].1[k]) / (2.0 * h);
+                    let sk = plus[p].1[k].abs().max(1e-12) / v.abs();
+                    assert!(
+                        (fdk - dgrad[k]).abs() <= 1e-5 * (fdk.abs() + sk) + 1e-9,
+                        "{kind} {}: point {p} gradient entry {k}: {} vs fd {fdk}",
+                        param.name(&sys.model),
+                        dgrad[k]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked} entries checked");
+}

@@ -21,6 +21,7 @@ pub use config::{CriterionConfig, HessianChoice, TermConfig};
 pub use error::{ChannelError, CriterionError};
 
 // The point model the terms are written against (its own module, below criteria and ocp).
+use crate::model::ModelParameter;
 pub use crate::point::{PointLayout, PointState};
 use crate::system::System;
 
@@ -44,6 +45,20 @@ pub trait Criterion: Send + Sync {
     }
     /// Add `factor · ∇²g` at one point into `h` (only the pairs of `hessian_pairs`).
     fn add_hessian(&self, _point: &PointState, _factor: f64, _h: &mut LocalHessian) {}
+    /// The integrand's derivative with respect to the model parameter `p` at one point, with
+    /// the point's variables held fixed: ∂g/∂p is returned and ∂(∂g/∂x)/∂p (the mixed second
+    /// derivative) written into `grad` in the order of `dependencies`. Used by the
+    /// post-optimal sensitivity analysis ([`crate::sensitivity`]); `p` changes the model as
+    /// [`ModelParameter::with_value`] defines. `None` (default): not provided, and
+    /// `pedalopt sensitivity` refuses `p` for a criterion with this term.
+    fn parameter_derivative(
+        &self,
+        _point: &PointState,
+        _p: ModelParameter,
+        _grad: &mut [f64],
+    ) -> Option<f64> {
+        None
+    }
 }
 
 /// A dense symmetric matrix over one point's variables (lower triangle stored), into which

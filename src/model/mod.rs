@@ -3,10 +3,12 @@
 //! with the formula it comes from).
 
 pub mod file;
+pub mod parameter;
 mod validate;
 
 use crate::error::ModelError;
 pub use file::{FORMAT_VERSION, ModelFile};
+pub use parameter::ModelParameter;
 use std::path::Path;
 
 /// Offset between the model's foot angle and the Park & Caldwell pedal angle:
@@ -105,6 +107,22 @@ impl LoadLaw {
             LoadLaw::Quadratic(k) => 6.0 * k * omega,
             LoadLaw::Linear(k) => 2.0 * k,
             LoadLaw::Constant(_) => 0.0,
+        }
+    }
+    /// The exponent e of the absorbed power T(ω) ω ∝ ω^e (3 quadratic, 2 linear, 1 constant).
+    pub fn power_exponent(&self) -> f64 {
+        match self {
+            LoadLaw::Quadratic(_) => 3.0,
+            LoadLaw::Linear(_) => 2.0,
+            LoadLaw::Constant(_) => 1.0,
+        }
+    }
+    /// The law with its coefficient multiplied by `factor`.
+    pub fn scaled(&self, factor: f64) -> LoadLaw {
+        match *self {
+            LoadLaw::Quadratic(k) => LoadLaw::Quadratic(k * factor),
+            LoadLaw::Linear(k) => LoadLaw::Linear(k * factor),
+            LoadLaw::Constant(k) => LoadLaw::Constant(k * factor),
         }
     }
     pub fn name(&self) -> &'static str {

@@ -35,6 +35,7 @@
 //! constraint is exact (duration 60/cadence, one revolution) and all other states are periodic.
 
 mod hessian;
+mod parameter;
 
 use crate::criteria::WeightedTerm;
 use crate::muscle::activation::activation_rate;

@@ -21,11 +21,11 @@ pub struct Transcription<D: Dae> {
     /// Quadrature weight of every point [s].
     pub weights: Vec<f64>,
     /// For each state: (index into the derivative pattern, local variable).
-    state_deps: Vec<Vec<(usize, usize)>>,
+    pub(super) state_deps: Vec<Vec<(usize, usize)>>,
     jac_rows: Vec<usize>,
     jac_cols: Vec<usize>,
     recipe: Vec<u32>,
-    outputs: Vec<PointOutput>,
+    pub(super) outputs: Vec<PointOutput>,
     /// Hessian of the Lagrangian: global structure (lower triangle) and, per point, the slots of
     /// its pattern entries; empty when the DAE has no Hessian.
     hess_rows: Vec<usize>,
@@ -305,7 +305,7 @@ impl<D: Dae> Transcription<D> {
     }
 
     /// (start point, midpoint if any, end point) of interval k.
-    fn interval_points(&self, k: usize) -> (usize, Option<usize>, usize) {
+    pub(super) fn interval_points(&self, k: usize) -> (usize, Option<usize>, usize) {
         match self.scheme {
             Scheme::Trapezoidal => (self.node_point(k), None, self.node_point(k + 1)),
             Scheme::HermiteSimpson => {
@@ -343,7 +343,7 @@ impl<D: Dae> Transcription<D> {
         self.n_points * self.n_vars
     }
 
-    fn defect_rows_per_interval(&self) -> usize {
+    pub(super) fn defect_rows_per_interval(&self) -> usize {
         match self.scheme {
             Scheme::Trapezoidal => self.n_states,
             Scheme::HermiteSimpson => 2 * self.n_states + self.dae.structure().controls.len(),
@@ -375,7 +375,7 @@ impl<D: Dae> Transcription<D> {
         p * self.n_vars + j
     }
 
-    fn defect_row(&self, k: usize, i: usize, interpolation: bool) -> usize {
+    pub(super) fn defect_row(&self, k: usize, i: usize, interpolation: bool) -> usize {
         self.n_points * self.n_path
             + k * self.defect_rows_per_interval()
             + i

@@ -52,8 +52,12 @@
 //! recipe of destination slots, and in value mode it accumulates into those slots.
 
 mod assemble;
+pub mod parameter;
 pub mod resample;
 pub use assemble::Transcription;
+pub use parameter::{
+    NlpParameterDerivative, ParameterDependence, ParametricDae, PointParameterDerivative,
+};
 pub use resample::{MeshSolution, ResampleError, resample};
 
 /// The collocation scheme.

@@ -1,0 +1,355 @@
+//! Named scalar parameters of a model and its task, as the post-optimal sensitivity analysis
+//! (`pedalopt sensitivity`, [`crate::sensitivity`]) differentiates them.
+//!
+//! Each parameter is one number of the resolved [`Model`]; [`ModelParameter::with_value`]
+//! returns the model with that number changed *and every quantity derived from it* changed
+//! consistently (a muscle's mass and volume scale with its F_max, the hip position follows
+//! the hip-to-crank distance and the seat-tube angle), which is the definition the analytic
+//! parameter derivatives beside the functions they differentiate are written for.
+//!
+//! | name | meaning | unit |
+//! |---|---|---|
+//! | `<MUSCLE>.max_force` | F_max of a muscle (both legs); mass and volume ∝ F_max (Umberger et al. 2003) | N |
+//! | `<MUSCLE>.activation_time` | activation time constant T_act (both legs) | s |
+//! | `<MUSCLE>.deactivation_time` | deactivation time constant T_deact (both legs) | s |
+//! | `crank_length` | crank length | m |
+//! | `hip_to_crank_distance` | distance d from the crank axis to the hip; hip = d (−cos α, sin α) | m |
+//! | `seat_tube_angle` | seat-tube angle α above horizontal | deg |
+//! | `cadence` | the task's cadence (duration of the revolution T = 60 / cadence); the load coefficient k follows it (below) | rpm |
+//! | `power` | the task's mean power target (the ±tolerance band moves with it); k follows it | W |
+//!
+//! The ergometer's load coefficient is a derived quantity of the task: the model files set it
+//! so that the load absorbs the target power at constant crank speed (`k ω^e = P` with
+//! ω = 2π cadence / 60 and e the law's [`super::LoadLaw::power_exponent`], e.g. k = 200 W /
+//! (8.37758 rad/s)³ in `models/standard.toml`). Changing the cadence or the power therefore
+//! changes k by `k' = k (P'/P) (c/c')^e`, so the task stays "P watts at c rpm"; with k held
+//! fixed a 1 % change of cadence would move the load's power by 3 %, out of the ±1 % band.
+//!
+//! Not (yet) available: a muscle's L_opt and L_slack, path-polynomial moment-arm scales and
+//! segment lengths; naming one is an [`UnknownParameter`] error that lists what is.
+
+use super::Model;
+
+/// One scalar parameter of a model (table in the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ModelParameter {
+    /// F_max of muscle `m` (per-leg index) [N].
+    MaxForce(usize),
+    /// Activation time constant of muscle `m` [s].
+    ActivationTime(usize),
+    /// Deactivation time constant of muscle `m` [s].
+    DeactivationTime(usize),
+    CrankLength,
+    HipToCrankDistance,
+    SeatTubeAngle,
+    Cadence,
+    PowerTarget,
+}
+
+/// A parameter name that is not one of the model's (the message lists the valid names).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown parameter {name:?}; available: {available}")]
+pub struct UnknownParameter {
+    pub name: String,
+    pub available: String,
+}
+
+/// A parameter value the model cannot take (non-finite or outside its physical range).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter {name} = {value} is invalid: {reason}")]
+pub struct InvalidParameterValue {
+    pub name: String,
+    pub value: f64,
+    pub reason: String,
+}
+
+const MUSCLE_FIELDS: [&str; 3] = ["max_force", "activation_time", "deactivation_time"];
+const GLOBAL: [(&str, ModelParameter); 5] = [
+    ("crank_length", ModelParameter::CrankLength),
+    ("hip_to_crank_distance", ModelParameter::HipToCrankDistance),
+    ("seat_tube_angle", ModelParameter::SeatTubeAngle),
+    ("cadence", ModelParameter::Cadence),
+    ("power", ModelParameter::PowerTarget),
+];
+
+impl ModelParameter {
+    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, then the frame and task.
+    pub fn all(model: &Model) -> Vec<ModelParameter> {
+        let mut out = Vec::new();
+        for m in 0..model.muscles.len() {
+            out.push(ModelParameter::MaxForce(m));
+        }
+        for m in 0..model.muscles.len() {
+            out.push(ModelParameter::ActivationTime(m));
+            out.push(ModelParameter::DeactivationTime(m));
+        }
+        out.extend(GLOBAL.iter().map(|(_, p)| *p));
+        out
+    }
+
+    /// The parameter called `name` in `model` (e.g. `GMAX.max_force`, `crank_length`).
+    pub fn parse(name: &str, model: &Model) -> Result<ModelParameter, UnknownParameter> {
+        let unknown = || UnknownParameter {
+            name: name.to_string(),
+            available: format!(
+                "<MUSCLE>.{{{}}} with MUSCLE one of {}; {}",
+                MUSCLE_FIELDS.join(","),
+                model
+                    .muscles
+                    .iter()
+                    .map(|m| m.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                GLOBAL.map(|(n, _)| n).join(", ")
+            ),
+        };
+        if let Some((_, p)) = GLOBAL.iter().find(|(n, _)| *n == name) {
+            return Ok(*p);
+        }
+        let (muscle, field) = name.split_once('.').ok_or_else(unknown)?;
+        let m = model
+            .muscles
+            .iter()
+            .position(|x| x.name == muscle)
+            .ok_or_else(unknown)?;
+        match field {
+            "max_force" => Ok(ModelParameter::MaxForce(m)),
+            "activation_time" => Ok(ModelParameter::ActivationTime(m)),
+            "deactivation_time" => Ok(ModelParameter::DeactivationTime(m)),
+            _ => Err(unknown()),
+        }
+    }
+
+    /// The parameter's name in `model` (what [`ModelParameter::parse`] reads).
+    pub fn name(&self, model: &Model) -> String {
+        let muscle = |m: usize| model.muscles[m].name.clone();
+        match *self {
+            ModelParameter::MaxForce(m) => format!("{}.max_force", muscle(m)),
+            ModelParameter::ActivationTime(m) => format!("{}.activation_time", muscle(m)),
+            ModelParameter::DeactivationTime(m) => format!("{}.deactivation_time", muscle(m)),
+            p => GLOBAL
+                .iter()
+                .find(|(_, q)| *q == p)
+                .map(|(n, _)| n.to_string())
+                .expect("every global parameter is in GLOBAL"),
+        }
+    }
+
+    pub fn unit(&self) -> &'static str {
+        match self {
+            ModelParameter::MaxForce(_) => "N",
+            ModelParameter::ActivationTime(_) | ModelParameter::DeactivationTime(_) => "s",
+            ModelParameter::CrankLength | ModelParameter::HipToCrankDistance => "m",
+            ModelParameter::SeatTubeAngle => "deg",
+            ModelParameter::Cadence => "rpm",
+            ModelParameter::PowerTarget => "W",
+        }
+    }
+
+    /// The parameter's value in `model`.
+    pub fn value(&self, model: &Model) -> f64 {
+        match *self {
+            ModelParameter::MaxForce(m) => model.muscles[m].max_force,
+            ModelParameter::ActivationTime(m) => model.muscles[m].activation_time,
+            ModelParameter::DeactivationTime(m) => model.muscles[m].deactivation_time,
+            ModelParameter::CrankLength => model.crank_length,
+            ModelParameter::HipToCrankDistance => hip_polar(model).0,
+            ModelParameter::SeatTubeAngle => hip_polar(model).1.to_degrees(),
+            ModelParameter::Cadence => model.task.cadence_rpm,
+            ModelParameter::PowerTarget => model.task.power_w,
+        }
+    }
+
+    /// `model` with this parameter set to `value` and the quantities derived from it updated.
+    /// The result's `source_hash` is cleared: it is no longer the file's model.
+    pub fn with_value(&self, model: &Model, value: f64) -> Result<Model, InvalidParameterValue> {
+        let invalid = |reason: &str| InvalidParameterValue {
+            name: self.name(model),
+            value,
+            reason: reason.to_string(),
+        };
+        let positive = value.is_finite() && value > 0.0;
+        let mut out = model.clone();
+        out.source_hash = None;
+        match *self {
+            ModelParameter::MaxForce(m) => {
+                if !positive {
+                    return Err(invalid("F_max must be positive and finite"));
+                }
+                let mp = &mut out.muscles[m];
+                // Mass and volume are F_max L_opt / σ (· ρ): they scale with F_max.
+                let ratio = value / mp.max_force;
+                mp.max_force = value;
+                mp.mass *= ratio;
+                mp.volume *= ratio;
+            }
+            ModelParameter::ActivationTime(m) => {
+                if !positive {
+                    return Err(invalid("time constants must be positive and finite"));
+                }
+                out.muscles[m].activation_time = value;
+            }
+            ModelParameter::DeactivationTime(m) => {
+                if !positive {
+                    return Err(invalid("time constants must be positive and finite"));
+                }
+                out.muscles[m].deactivation_time = value;
+            }
+            ModelParameter::CrankLength => {
+                if !positive {
+                    return Err(invalid("the crank length must be positive and finite"));
+                }
+                out.crank_length = value;
+            }
+            ModelParameter::HipToCrankDistance => {
+                if !positive {
+                    return Err(invalid("the distance must be positive and finite"));
+                }
+                let (_, alpha) = hip_polar(model);
+                out.hip = hip_position(value, alpha);
+            }
+            ModelParameter::SeatTubeAngle => {
+                if !(value.is_finite() && value > 0.0 && value < 180.0) {
+                    return Err(invalid("the seat-tube angle must lie in (0, 180) deg"));
+                }
+                let (d, _) = hip_polar(model);
+                out.hip = hip_position(d, value.to_radians());
+            }
+            ModelParameter::Cadence => {
+                if !positive {
+                    return Err(invalid("the cadence must be positive and finite"));
+                }
+                out.task.cadence_rpm = value;
+                let e = model.load.power_exponent();
+                out.load = model.load.scaled((model.task.cadence_rpm / value).powf(e));
+            }
+            ModelParameter::PowerTarget => {
+                if !positive {
+                    return Err(invalid("the power target must be positive and finite"));
+                }
+                out.task.power_w = value;
+                out.load = model.load.scaled(value / model.task.power_w);
+            }
+        }
+        Ok(out)
+    }
+
+    /// d ln k / dp of the load coefficient k (module docs): −e/cadence for the cadence,
+    /// 1/P for the power, 0 otherwise [per unit of p].
+    pub fn load_log_derivative(&self, model: &Model) -> f64 {
+        match self {
+            ModelParameter::Cadence => -model.load.power_exponent() / model.task.cadence_rpm,
+            ModelParameter::PowerTarget => 1.0 / model.task.power_w,
+            _ => 0.0,
+        }
+    }
+
+    /// ∂hip/∂p for the frame parameters (zero for the others) [m per unit of p].
+    pub fn hip_derivative(&self, model: &Model) -> [f64; 2] {
+        let (d, alpha) = hip_polar(model);
+        match self {
+            ModelParameter::HipToCrankDistance => [-alpha.cos(), alpha.sin()],
+            ModelParameter::SeatTubeAngle => {
+                let k = d * std::f64::consts::PI / 180.0;
+                [k * alpha.sin(), k * alpha.cos()]
+            }
+            _ => [0.0, 0.0],
+        }
+    }
+}
+
+/// Hip position d (−cos α, sin α) (the model file's `geometry`, see `Model::hip`).
+fn hip_position(d: f64, alpha: f64) -> [f64; 2] {
+    [-d * alpha.cos(), d * alpha.sin()]
+}
+
+/// (d, α [rad]) of the hip position.
+fn hip_polar(model: &Model) -> (f64, f64) {
+    let [x, y] = model.hip;
+    (x.hypot(y), y.atan2(-x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::LoadLaw;
+
+    fn model() -> Model {
+        Model::load(&crate::paths::crate_root().join("models/standard.toml")).unwrap()
+    }
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_refused() {
+        let m = model();
+        for p in ModelParameter::all(&m) {
+            assert_eq!(ModelParameter::parse(&p.name(&m), &m), Ok(p));
+        }
+        let e = ModelParameter::parse("GMAX.optimal_length", &m).unwrap_err();
+        assert!(e.to_string().contains("GMAX.optimal_length"), "{e}");
+        assert!(e.to_string().contains("crank_length"), "{e}");
+        assert!(ModelParameter::parse("NOPE.max_force", &m).is_err());
+        assert!(ModelParameter::parse("seat", &m).is_err());
+    }
+
+    #[test]
+    fn values_are_set_with_their_derived_quantities() {
+        let m = model();
+        let p = ModelParameter::MaxForce(0);
+        let f = p.value(&m);
+        let m2 = p.with_value(&m, 2.0 * f).unwrap();
+        assert_eq!(m2.muscles[0].max_force, 2.0 * f);
+        assert!((m2.muscles[0].mass - 2.0 * m.muscles[0].mass).abs() < 1e-12);
+        assert_eq!(m2.muscles[1], m.muscles[1]);
+        // The frame parameters reproduce the file's geometry and move the hip.
+        let g = &m.file.geometry;
+        let d = ModelParameter::HipToCrankDistance;
+        let a = ModelParameter::SeatTubeAngle;
+        assert!((d.value(&m) - g.hip_to_crank_distance).abs() < 1e-12);
+        assert!((a.value(&m) - g.seat_tube_angle_deg).abs() < 1e-9);
+        let m3 = d.with_value(&m, 0.75).unwrap();
+        assert!((d.value(&m3) - 0.75).abs() < 1e-12);
+        assert!((a.value(&m3) - g.seat_tube_angle_deg).abs() < 1e-9);
+        // ∂hip/∂p against central differences.
+        for p in [d, a] {
+            let v = p.value(&m);
+            let step = 1e-6 * v;
+            let hp = p.with_value(&m, v + step).unwrap().hip;
+            let hm = p.with_value(&m, v - step).unwrap().hip;
+            let dh = p.hip_derivative(&m);
+            for c in 0..2 {
+                let fd = (hp[c] - hm[c]) / (2.0 * step);
+                assert!((fd - dh[c]).abs() < 1e-7 * (1.0 + dh[c].abs()), "{p:?} {c}");
+            }
+        }
+        // The load coefficient follows cadence and power: k ω^e = P before and after.
+        let absorbed = |m: &Model| {
+            let w = 2.0 * std::f64::consts::PI * m.task.cadence_rpm / 60.0;
+            m.load.power(w).0
+        };
+        for (p, v) in [
+            (ModelParameter::Cadence, 90.0),
+            (ModelParameter::PowerTarget, 250.0),
+        ] {
+            let m4 = p.with_value(&m, v).unwrap();
+            let ratio = absorbed(&m4) / m4.task.power_w;
+            assert!(
+                (ratio - absorbed(&m) / m.task.power_w).abs() < 1e-12,
+                "{p:?}"
+            );
+            let [kp, km] = [1.0 + 1e-6, 1.0 - 1e-6].map(|f| {
+                let mm = p.with_value(&m, f * p.value(&m)).unwrap();
+                let LoadLaw::Quadratic(k) = mm.load else {
+                    panic!("quadratic")
+                };
+                k.ln()
+            });
+            let fd = (kp - km) / (2e-6 * p.value(&m));
+            let d = p.load_log_derivative(&m);
+            assert!((fd - d).abs() < 1e-7 * d.abs(), "{p:?}: {fd} vs {d}");
+        }
+        for bad in [0.0, -1.0, f64::NAN] {
+            assert!(ModelParameter::CrankLength.with_value(&m, bad).is_err());
+        }
+        assert!(a.with_value(&m, 190.0).is_err());
+    }
+}

@@ -1,0 +1,190 @@
+//! The pedaling DAE's derivatives with respect to the model parameters of
+//! [`ModelParameter`] at fixed point variables (what [`crate::transcription::parameter`]
+//! assembles into the NLP's ∂/∂p for the sensitivity analysis).
+//!
+//! Where each parameter enters (path rows as in the module docs of [`crate::ocp`]):
+//! - `<MUSCLE>.max_force`: the joint-moment rows 19–24 through `r_mj F_SE` with
+//!   `F_SE = F_max f̃_SE` (∂/∂F_max = the term / F_max, both legs); the force equilibrium is
+//!   normalised by F_max and does not change; the criteria's terms say their own.
+//! - `<MUSCLE>.activation_time`, `.deactivation_time`: the activation rate
+//!   ([`crate::muscle::activation::activation_rate_time_derivatives`]).
+//! - `crank_length` r: the pedal `P = σ r (sin θ, cos θ)` and its θ-derivatives are linear in
+//!   r, so the loop-closure rows' pedal parts and the crank row's `Σ P'·λ` change by
+//!   (part)/r.
+//! - `hip_to_crank_distance`, `seat_tube_angle`: the hip, hence the spindle position
+//!   `S(ψ)`, moves by ∂hip/∂p (loop-closure position rows; velocities and accelerations and
+//!   every Jacobian entry are independent of the hip).
+//! - `cadence`: the horizon T = 60/c and the load coefficient k (∝ c^−e, see
+//!   [`crate::model::parameter`]): the crank row's `T_load` and the power integrand scale by
+//!   d ln k/dp; criteria written per revolution say their own.
+//! - `power`: k ∝ P (as for the cadence) and the mean-power band `P (1 ± tol)`.
+
+use super::{PedalingDae, rows};
+use crate::model::ModelParameter;
+use crate::muscle::activation::activation_rate_time_derivatives;
+use crate::skeleton::kinematics::pedal;
+use crate::skeleton::{JOINT_MAP, Leg};
+use crate::transcription::{ParameterDependence, ParametricDae, PointParameterDerivative};
+
+impl ParametricDae for PedalingDae {
+    type Parameter = ModelParameter;
+
+    fn parameter_dependence(&self, p: ModelParameter) -> ParameterDependence {
+        let task = &self.system.model.task;
+        match p {
+            ModelParameter::Cadence => ParameterDependence {
+                duration: -task.period() / task.cadence_rpm,
+                mean_bounds: Vec::new(),
+            },
+            ModelParameter::PowerTarget => ParameterDependence {
+                duration: 0.0,
+                mean_bounds: vec![(
+                    self.terms.len(),
+                    1.0 - task.power_tolerance,
+                    1.0 + task.power_tolerance,
+                )],
+            },
+            _ => ParameterDependence::default(),
+        }
+    }
+
+    fn point_parameter_derivative(
+        &self,
+        p: ModelParameter,
+        x: &[f64],
+        out: &mut PointParameterDerivative,
+    ) -> Result<(), String> {
+        let sys = &self.system;
+        let model = &sys.model;
+        let l = &self.layout;
+        let n = sys.n_muscles();
+        let ps = self.point_state(x);
+        match p {
+            ModelParameter::MaxForce(m) => {
+                let fmax = model.muscles[m].max_force;
+                for leg in Leg::BOTH {
+                    let li = leg as usize;
+                    let i0 = leg.first_coordinate();
+                    let id = sys.muscle_id(leg, m);
+                    let path = &ps.paths[li][m];
+                    let ev = &ps.muscles[id];
+                    for j in 0..3 {
+                        if !self.joint_muscles[j].contains(&m) {
+                            continue;
+                        }
+                        let r = rows::TORQUE + 3 * li + j;
+                        out.path
+                            .push((r, -path.moment_arm[j] * ev.tendon_force / fmax));
+                        for k in 0..3 {
+                            let dl = crate::point::length_psi_derivative(path, k);
+                            let d = -(path.moment_arm_derivative[j]
+                                * JOINT_MAP[j][k]
+                                * ev.tendon_force
+                                + path.moment_arm[j] * ev.d_tendon_force[1] * dl)
+                                / fmax;
+                            if d != 0.0 {
+                                out.path_jacobian.push((r, l.q + i0 + k, d));
+                            }
+                        }
+                        out.path_jacobian.push((
+                            r,
+                            l.fibre_length + id,
+                            -path.moment_arm[j] * ev.d_tendon_force[0] / fmax,
+                        ));
+                    }
+                }
+            }
+            ModelParameter::ActivationTime(m) | ModelParameter::DeactivationTime(m) => {
+                let t = usize::from(matches!(p, ModelParameter::DeactivationTime(_)));
+                let mp = &model.muscles[m];
+                for id in [m, m + n] {
+                    let (u, a) = (x[l.excitation + id], x[l.activation + id]);
+                    let d = activation_rate_time_derivatives(
+                        u,
+                        a,
+                        mp.activation_time,
+                        mp.deactivation_time,
+                    );
+                    out.derivatives.push((6 + id, d[0][t]));
+                    out.derivative_jacobian
+                        .push((6 + id, l.excitation + id, d[1][t]));
+                    out.derivative_jacobian
+                        .push((6 + id, l.activation + id, d[2][t]));
+                }
+            }
+            ModelParameter::CrankLength => {
+                let r_crank = model.crank_length;
+                let (th, dth, ddth) = (x[l.q], x[l.v], x[l.acc]);
+                let lam = l.reactions(x);
+                let (mut crank, mut crank_theta) = (0.0, 0.0);
+                for leg in Leg::BOTH {
+                    let li = leg as usize;
+                    // Pedal parts per unit crank length.
+                    let (pp, pt, ptt) = pedal(&self.system.skeleton, leg, th);
+                    let [pp, pt, ptt] = [pp, pt, ptt].map(|v| v.map(|c| c / r_crank));
+                    for c in 0..2 {
+                        let r = rows::LOOP_POSITION + 2 * li + c;
+                        out.path.push((r, -pp[c]));
+                        out.path_jacobian.push((r, l.q, -pt[c]));
+                        let r = rows::LOOP_VELOCITY + 2 * li + c;
+                        out.path.push((r, -pt[c] * dth));
+                        out.path_jacobian.push((r, l.q, -ptt[c] * dth));
+                        out.path_jacobian.push((r, l.v, -pt[c]));
+                        let r = rows::LOOP_ACCELERATION + 2 * li + c;
+                        out.path.push((r, -pt[c] * ddth - ptt[c] * dth * dth));
+                        out.path_jacobian
+                            .push((r, l.q, -ptt[c] * ddth + pt[c] * dth * dth));
+                        out.path_jacobian.push((r, l.v, -2.0 * ptt[c] * dth));
+                        out.path_jacobian.push((r, l.acc, -pt[c]));
+                        crank += pt[c] * lam[li][c];
+                        crank_theta += ptt[c] * lam[li][c];
+                        out.path_jacobian
+                            .push((rows::CRANK, l.lambda + 2 * li + c, pt[c]));
+                    }
+                }
+                out.path.push((rows::CRANK, crank));
+                out.path_jacobian.push((rows::CRANK, l.q, crank_theta));
+            }
+            ModelParameter::HipToCrankDistance | ModelParameter::SeatTubeAngle => {
+                let dh = p.hip_derivative(model);
+                for li in 0..2 {
+                    for (c, d) in dh.iter().enumerate() {
+                        out.path.push((rows::LOOP_POSITION + 2 * li + c, *d));
+                    }
+                }
+            }
+            ModelParameter::Cadence | ModelParameter::PowerTarget => {
+                let s = p.load_log_derivative(model);
+                let (t, dt) = model.load.torque(x[l.v]);
+                out.path.push((rows::CRANK, s * t));
+                out.path_jacobian.push((rows::CRANK, l.v, s * dt));
+                let (pw, dpw) = model.load.power(x[l.v]);
+                out.integrands.push((self.terms.len(), s * pw));
+                out.integrand_gradients
+                    .push((self.terms.len(), l.v, s * dpw));
+            }
+        }
+        // The criterion's terms.
+        for (r, t) in self.terms.iter().enumerate() {
+            let pattern = &self.structure.integrand_patterns[r];
+            let mut grad = vec![0.0; pattern.len()];
+            let v = t
+                .term
+                .parameter_derivative(&ps, p, &mut grad)
+                .ok_or_else(|| {
+                    format!(
+                        "criterion term {} has no derivative with respect to {}",
+                        t.term.name(),
+                        p.name(model)
+                    )
+                })?;
+            out.integrands.push((r, v));
+            for (idx, &j) in pattern.iter().enumerate() {
+                if grad[idx] != 0.0 {
+                    out.integrand_gradients.push((r, j, grad[idx]));
+                }
+            }
+        }
+        Ok(())
+    }
+}
