@@ -32,6 +32,7 @@ pub mod paths;
 pub mod point;
 pub mod reference;
 pub mod reference_moments;
+pub mod sensitivity;
 pub mod shooting;
 pub mod simulate;
 pub mod skeleton;

@@ -52,6 +52,11 @@ enum Command {
     /// uniarticular ones and fit their and the neighbouring uniarticular muscles' F_max, L_opt
     /// and L_slack to the model's isometric torque-angle relations at equal muscle volume.
     SplitModel(commands::split_model::SplitModelArgs),
+    /// Post-optimal sensitivities of a converged solve: the derivative of the optimum's
+    /// objective, metabolic power and force effectiveness with respect to model parameters
+    /// (F_max, time constants, frame, task), ranked as elasticities, from one KKT
+    /// factorisation; --validate compares with re-solves.
+    Sensitivity(commands::sensitivity::SensitivityArgs),
 }
 
 /// Restore the default SIGPIPE action, as command-line tools do: `pedalopt … | head` then ends
@@ -107,6 +112,7 @@ fn main() {
         Command::Anneal(args) => commands::anneal::run(&args),
         Command::Compare(args) => commands::compare::run(&args),
         Command::Plot(args) => commands::plot::run(&args),
+        Command::Sensitivity(args) => commands::sensitivity::run(&args),
     };
     match result {
         Ok(code) => std::process::exit(code),

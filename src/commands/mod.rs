@@ -9,6 +9,7 @@ pub mod compare;
 pub mod fit_paths;
 pub mod plot;
 pub mod reference;
+pub mod sensitivity;
 pub mod simulate;
 pub mod solve;
 pub mod split_model;

@@ -22,6 +22,7 @@
 use super::{PedalingDae, rows};
 use crate::model::ModelParameter;
 use crate::muscle::activation::activation_rate_time_derivatives;
+use crate::point::PointState;
 use crate::skeleton::kinematics::pedal;
 use crate::skeleton::{JOINT_MAP, Leg};
 use crate::transcription::{ParameterDependence, ParametricDae, PointParameterDerivative};
@@ -48,17 +49,33 @@ impl ParametricDae for PedalingDae {
         }
     }
 
+    fn point_parameter_derivatives(
+        &self,
+        params: &[ModelParameter],
+        x: &[f64],
+        out: &mut [PointParameterDerivative],
+    ) -> Result<(), String> {
+        let ps = self.point_state(x);
+        for (p, o) in params.iter().zip(out.iter_mut()) {
+            self.point_parameter_derivative(&ps, *p, o)?;
+        }
+        Ok(())
+    }
+}
+
+impl PedalingDae {
+    /// [`ParametricDae::point_parameter_derivatives`] for one parameter at an evaluated point.
     fn point_parameter_derivative(
         &self,
+        ps: &PointState,
         p: ModelParameter,
-        x: &[f64],
         out: &mut PointParameterDerivative,
     ) -> Result<(), String> {
         let sys = &self.system;
         let model = &sys.model;
         let l = &self.layout;
         let n = sys.n_muscles();
-        let ps = self.point_state(x);
+        let x = ps.x;
         match p {
             ModelParameter::MaxForce(m) => {
                 let fmax = model.muscles[m].max_force;
@@ -170,7 +187,7 @@ impl ParametricDae for PedalingDae {
             let mut grad = vec![0.0; pattern.len()];
             let v = t
                 .term
-                .parameter_derivative(&ps, p, &mut grad)
+                .parameter_derivative(ps, p, &mut grad)
                 .ok_or_else(|| {
                     format!(
                         "criterion term {} has no derivative with respect to {}",

@@ -66,13 +66,14 @@ pub trait ParametricDae: Dae {
     type Parameter: Copy;
     /// How `p` enters beyond the point functions (horizon, constraint bounds).
     fn parameter_dependence(&self, p: Self::Parameter) -> ParameterDependence;
-    /// The point functions' derivatives with respect to `p` at the point `x` (written into
-    /// `out`, which arrives cleared). An error names what cannot be differentiated.
-    fn point_parameter_derivative(
+    /// The point functions' derivatives with respect to each of `params` at the point `x`
+    /// (written into `out[k]` for `params[k]`, which arrive cleared; one evaluation of the
+    /// point serves all). An error names what cannot be differentiated.
+    fn point_parameter_derivatives(
         &self,
-        p: Self::Parameter,
+        params: &[Self::Parameter],
         x: &[f64],
-        out: &mut PointParameterDerivative,
+        out: &mut [PointParameterDerivative],
     ) -> Result<(), String>;
 }
 
@@ -109,15 +110,67 @@ impl<D: ParametricDae> Transcription<D> {
         x: &[f64],
         p: D::Parameter,
     ) -> Result<NlpParameterDerivative, String> {
-        if !self.prepare(x, true) {
+        Ok(self
+            .parameter_derivatives(x, true, &[p])?
+            .pop()
+            .expect("one parameter, one derivative"))
+    }
+
+    /// The NLP's derivatives with respect to each of `params` at `x`; `new_x = false` reuses
+    /// the point evaluations of the last call at this x (as the other evaluation methods).
+    pub fn parameter_derivatives(
+        &mut self,
+        x: &[f64],
+        new_x: bool,
+        params: &[D::Parameter],
+    ) -> Result<Vec<NlpParameterDerivative>, String> {
+        if !self.prepare(x, new_x) {
             return Err("the NLP cannot be evaluated at this point (non-finite values)".into());
         }
+        let nv = self.n_vars;
+        // Point functions, all parameters per point.
+        let mut points =
+            vec![vec![PointParameterDerivative::default(); params.len()]; self.n_points];
+        for (pt, pd) in points.iter_mut().enumerate() {
+            self.dae
+                .point_parameter_derivatives(params, &x[pt * nv..(pt + 1) * nv], pd)?;
+        }
+        let mut objective_and_gradient = None;
+        let mut out = Vec::with_capacity(params.len());
+        for (k, &p) in params.iter().enumerate() {
+            let dep = self.dae.parameter_dependence(p);
+            let at_points: Vec<&PointParameterDerivative> =
+                points.iter().map(|pd| &pd[k]).collect();
+            if dep.duration != 0.0 && objective_and_gradient.is_none() {
+                let f = self.objective(x, false).ok_or("objective not finite")?;
+                let mut grad = vec![0.0; self.n_x()];
+                if !self.gradient(x, false, &mut grad) {
+                    return Err("objective gradient not finite".into());
+                }
+                objective_and_gradient = Some((f, grad));
+            }
+            out.push(self.assemble_parameter_derivative(
+                &dep,
+                &at_points,
+                objective_and_gradient.as_ref(),
+            ));
+        }
+        Ok(out)
+    }
+
+    /// One parameter's NLP derivative from its point derivatives and its [`ParameterDependence`]
+    /// (`objective_and_gradient` = f and ∇f at x, needed when T depends on p).
+    fn assemble_parameter_derivative(
+        &self,
+        dep: &ParameterDependence,
+        points: &[&PointParameterDerivative],
+        objective_and_gradient: Option<&(f64, Vec<f64>)>,
+    ) -> NlpParameterDerivative {
         let (n, m) = (self.n_x(), self.n_g());
         let (nv, nc) = (self.n_vars, self.n_path);
-        let dep = self.dae.parameter_dependence(p);
         let h = self.step();
         let dh = dep.duration / self.n_intervals as f64;
-        let roles = self.dae.structure().integrand_roles.clone();
+        let roles = &self.dae.structure().integrand_roles;
         let mut out = NlpParameterDerivative {
             objective: 0.0,
             gradient: vec![0.0; n],
@@ -129,11 +182,7 @@ impl<D: ParametricDae> Transcription<D> {
                 .collect(),
             jacobian: Vec::new(),
         };
-        // Point functions.
-        let mut points = vec![PointParameterDerivative::default(); self.n_points];
-        for (pt, pd) in points.iter_mut().enumerate() {
-            self.dae
-                .point_parameter_derivative(p, &x[pt * nv..(pt + 1) * nv], pd)?;
+        for (pt, pd) in points.iter().enumerate() {
             for &(r, v) in &pd.path {
                 out.constraints[pt * nc + r] += v;
             }
@@ -162,15 +211,10 @@ impl<D: ParametricDae> Transcription<D> {
             }
         }
         // The quadrature weights' dependence on T (objective only).
-        if dep.duration != 0.0 {
+        if let (true, Some((f, grad))) = (dep.duration != 0.0, objective_and_gradient) {
             let k = dep.duration / self.duration;
-            let f = self.objective(x, false).ok_or("objective not finite")?;
-            let mut grad = vec![0.0; n];
-            if !self.gradient(x, false, &mut grad) {
-                return Err("objective gradient not finite".into());
-            }
             out.objective += k * f;
-            for (o, g) in out.gradient.iter_mut().zip(&grad) {
+            for (o, g) in out.gradient.iter_mut().zip(grad.iter()) {
                 *o += k * g;
             }
         }
@@ -218,6 +262,6 @@ impl<D: ParametricDae> Transcription<D> {
                 }
             }
         }
-        Ok(out)
+        out
     }
 }

@@ -27,6 +27,7 @@ use plotters::prelude::*;
 use super::{IoError, file_error};
 
 mod axes;
+pub mod bars;
 mod clip;
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,715 @@
+//! `pedalopt sensitivity`: post-optimal sensitivities of a converged collocation solution
+//! ([`crate::sensitivity`]) written as a result directory:
+//!
+//! - `summary.json` — format version, provenance (model hash, criterion, settings, tool), the
+//!   KKT system's size and checks, every derivative and elasticity, the validation table;
+//! - `sensitivities.csv` — one row per (parameter, outcome);
+//! - `sensitivities.md` — the ranked tables, the envelope check, the weakly active bounds;
+//! - `elasticities.svg` — the largest elasticities per outcome;
+//! - with `--validate`, `validation.csv` — predicted dm/dp against central differences of
+//!   warm-started re-solves at p (1 ± step).
+
+use crate::commands::solve::{SolutionFile, default_ipopt};
+use crate::criteria::CriterionConfig;
+use crate::io::plot::bars::{BarPanel, render_bar_chart};
+use crate::io::result_dir::{Provenance, ResultDir, check_model, recorded_model};
+use crate::model::{Model, ModelParameter};
+use crate::sensitivity::{Analysis, MultiplierSlices, Outcome, Validity, analyse};
+use crate::solve::{GuessSource, MeshGuess, SolveSettings, build_nlp};
+use crate::system::System;
+use crate::transcription::Scheme;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Version of `summary.json` of a sensitivity result.
+pub const SENSITIVITY_FORMAT_VERSION: u32 = 1;
+
+/// Options of the command (the field docs are its `--help` text).
+#[derive(clap::Args)]
+pub struct SensitivityArgs {
+    /// A converged `pedalopt solve` result directory (or its solution.json).
+    pub solution: PathBuf,
+    /// Parameters, comma-separated (e.g. GMAX.max_force,crank_length,cadence), or `all`.
+    #[arg(long, default_value = "all", value_delimiter = ',')]
+    pub params: Vec<String>,
+    /// Outcomes, comma-separated: objective, metabolic, force_effectiveness_r,
+    /// force_effectiveness_l, or `all` (the objective is always included: it carries the
+    /// envelope consistency check).
+    #[arg(long, default_value = "all", value_delimiter = ',')]
+    pub outcomes: Vec<String>,
+    /// The model file (default: the one the solution records; its hash must match).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Reference data CSV the solve used (default: the compiled-in Park & Caldwell data).
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Also re-solve at p (1 ± step) for these parameters (comma-separated) and compare the
+    /// central difference with the prediction.
+    #[arg(long, value_delimiter = ',')]
+    pub validate: Vec<String>,
+    /// Relative step of --validate.
+    #[arg(long, default_value_t = 0.01)]
+    pub step: f64,
+    /// Bars per outcome in elasticities.svg.
+    #[arg(long, default_value_t = 15)]
+    pub top: usize,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing result directory --out.
+    #[arg(long)]
+    pub force: bool,
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The stored solution, its model and criterion, rebuilt into the NLP it solved.
+pub struct LoadedSolution {
+    pub file: SolutionFile,
+    pub path: PathBuf,
+    pub model_path: PathBuf,
+    pub model: Model,
+    pub criterion: CriterionConfig,
+    pub settings: SolveSettings,
+    pub multipliers: crate::solver::Multipliers,
+    pub x: Vec<f64>,
+}
+
+/// Load a converged collocation solution with everything needed to rebuild its NLP; every
+/// refusal names what is wrong.
+pub fn load_solution(path: &Path, model: Option<&Path>) -> Result<LoadedSolution, String> {
+    let file_path = SolutionFile::file_of(path);
+    let s = SolutionFile::load(path)?;
+    let what = file_path.display();
+    if s.kind != "collocation" {
+        return Err(format!(
+            "{what} is a {} result; sensitivities need a collocation optimum (pedalopt solve)",
+            s.kind
+        ));
+    }
+    if s.converged != Some(true) {
+        return Err(format!(
+            "{what} did not converge (Ipopt stopped before meeting its tolerance): an unconverged point has no sensitivities; re-solve it first"
+        ));
+    }
+    let multipliers = s.multipliers.clone().ok_or_else(|| {
+        format!("{what} stores no multipliers (written by an older pedalopt); re-solve it")
+    })?;
+    let provenance = s.provenance.as_ref().ok_or_else(|| {
+        format!("{what} records no provenance (model hash, criterion); re-solve it")
+    })?;
+    let model_path = match model {
+        Some(m) => m.to_path_buf(),
+        None => {
+            recorded_model(&file_path, Some(provenance), &s.model).map_err(|e| e.to_string())?
+        }
+    };
+    check_model(&file_path, Some(provenance), &model_path).map_err(|e| e.to_string())?;
+    let criterion: CriterionConfig = provenance
+        .settings
+        .get("criterion")
+        .cloned()
+        .ok_or_else(|| format!("{what}: its provenance records no criterion"))
+        .and_then(|v| {
+            serde_json::from_value(v)
+                .map_err(|e| format!("{what}: the recorded criterion does not parse: {e}"))
+        })?;
+    let scheme: Scheme = s
+        .scheme
+        .as_deref()
+        .ok_or_else(|| format!("{what} records no scheme"))?
+        .parse()
+        .map_err(|e| format!("{what}: {e}"))?;
+    let intervals = s
+        .intervals
+        .ok_or_else(|| format!("{what} records no mesh"))?;
+    let tol = provenance
+        .settings
+        .get("tol")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(crate::commands::solve::DEFAULT_TOL);
+    let max_iter = provenance
+        .settings
+        .get("max_iter")
+        .and_then(|v| v.as_u64())
+        .unwrap_or(3000) as u32;
+    let model = Model::load(&model_path).map_err(|e| e.to_string())?;
+    let x: Vec<f64> = s.points.iter().flatten().copied().collect();
+    let settings = SolveSettings {
+        criterion: criterion.clone(),
+        intervals,
+        scheme,
+        guess: GuessSource::Mesh(MeshGuess {
+            scheme,
+            intervals,
+            points: s.points.clone(),
+            multipliers: Some(multipliers.clone()),
+            warm: true,
+        }),
+        ipopt: default_ipopt(tol, max_iter),
+        mesh_sequence: Vec::new(),
+    };
+    Ok(LoadedSolution {
+        file: s,
+        path: file_path,
+        model_path,
+        model,
+        criterion,
+        settings,
+        multipliers,
+        x,
+    })
+}
+
+fn parse_parameters(names: &[String], model: &Model) -> Result<Vec<ModelParameter>, String> {
+    if names.iter().any(|n| n == "all") {
+        return Ok(ModelParameter::all(model));
+    }
+    let mut out = Vec::new();
+    for n in names {
+        let p = ModelParameter::parse(n.trim(), model).map_err(|e| format!("--params: {e}"))?;
+        if !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    if out.is_empty() {
+        return Err("--params names no parameter".into());
+    }
+    Ok(out)
+}
+
+fn parse_outcomes(names: &[String]) -> Result<Vec<Outcome>, String> {
+    if names.iter().any(|n| n == "all") {
+        return Ok(Outcome::ALL.to_vec());
+    }
+    let mut out = Vec::new();
+    for n in names {
+        let o = Outcome::parse(n.trim()).map_err(|e| format!("--outcomes: {e}"))?;
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    if !out.contains(&Outcome::Objective) {
+        out.insert(0, Outcome::Objective);
+    }
+    Ok(out)
+}
+
+/// One row of the validation table.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ValidationRow {
+    pub parameter: String,
+    pub outcome: String,
+    pub predicted: f64,
+    pub resolved: f64,
+    pub relative_error: f64,
+    pub validity: String,
+    /// Iterations of the two re-solves.
+    pub iterations: [usize; 2],
+}
+
+/// The outcomes of the optimum re-solved with parameter `p` at `value`, warm-started from
+/// the stored solution.
+pub fn resolve_outcomes(
+    loaded: &LoadedSolution,
+    reference_path: Option<&Path>,
+    p: ModelParameter,
+    value: f64,
+    outcomes: &[Outcome],
+) -> Result<(Vec<f64>, usize), String> {
+    let model = p
+        .with_value(&loaded.model, value)
+        .map_err(|e| e.to_string())?;
+    let sys = System::new(model);
+    let reference = crate::outputs::load_reference(reference_path, sys.model.crank_length)?;
+    let out =
+        crate::solve::solve(&sys, &loaded.settings, &reference, None).map_err(|e| e.to_string())?;
+    if !out.report.is_success() {
+        return Err(format!(
+            "the re-solve at {} = {value} did not converge ({})",
+            p.name(&loaded.model),
+            out.report.status
+        ));
+    }
+    let x = out.report.x.clone();
+    let mut t = out.nlp.transcription;
+    let mut values = Vec::new();
+    for o in outcomes {
+        values.push(o.evaluate(&mut t, &x)?.0);
+    }
+    Ok((values, out.report.iterations))
+}
+
+pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
+    if !(args.step.is_finite() && args.step > 0.0 && args.step < 0.5) {
+        return Err(format!("--step must lie in (0, 0.5) (got {})", args.step));
+    }
+    let loaded = load_solution(&args.solution, args.model.as_deref())?;
+    let parameters = parse_parameters(&args.params, &loaded.model)?;
+    let outcomes = parse_outcomes(&args.outcomes)?;
+    let validate = if args.validate.is_empty() {
+        Vec::new()
+    } else {
+        parse_parameters(&args.validate, &loaded.model)
+            .map_err(|e| e.replace("--params", "--validate"))?
+    };
+    crate::io::result_dir::refuse_overwrite_of_input(&args.out, &loaded.path, "--out")
+        .map_err(|e| e.to_string())?;
+    let result_dir =
+        ResultDir::prepare(&args.out, args.force, "--out").map_err(|e| e.to_string())?;
+    let started = std::time::Instant::now();
+    let sys = System::new(loaded.model.clone());
+    let reference =
+        crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
+    let (nlp, _) = build_nlp(&sys, &loaded.settings, &reference).map_err(|e| e.to_string())?;
+    let mut t = nlp.transcription;
+    let mult = MultiplierSlices {
+        g: &loaded.multipliers.g,
+        x_lower: &loaded.multipliers.x_lower,
+        x_upper: &loaded.multipliers.x_upper,
+    };
+    let mut all = parameters.clone();
+    for p in &validate {
+        if !all.contains(p) {
+            all.push(*p);
+        }
+    }
+    let analysis = analyse(&mut t, &loaded.x, mult, &all, &outcomes).map_err(|e| e.to_string())?;
+    let analysis_seconds = started.elapsed().as_secs_f64();
+    if let Some(p) = analysis
+        .parameters
+        .iter()
+        .find(|p| p.derivatives.iter().any(|d| !d.is_finite()))
+    {
+        return Err(format!(
+            "the derivatives with respect to {} are not finite; nothing written",
+            p.name
+        ));
+    }
+    let consistency = analysis.consistency();
+    let consistent = consistency <= crate::sensitivity::CONSISTENCY_LIMIT;
+    let consistency_note = format!(
+        "envelope check: dJ*/dp from the envelope theorem and from the KKT solve differ by at most {consistency:.1e} (relative){}",
+        if consistent {
+            String::new()
+        } else {
+            format!(
+                " — above {:.0e}: the derivatives of outcomes other than the objective are not reliable here (what is left of Ipopt's barrier is amplified through K⁻¹; {} weakly active bounds, solved at tol {:e}){}",
+                crate::sensitivity::CONSISTENCY_LIMIT,
+                analysis.active.degenerate.len(),
+                loaded.settings.ipopt.tol,
+                if loaded.settings.ipopt.tol > 1e-11 {
+                    format!(
+                        "; re-solve with pedalopt solve ... --tol 1e-11 --guess {}",
+                        loaded.path.display()
+                    )
+                } else {
+                    "; the optimum is degenerate (many bounds with near-zero multipliers)"
+                        .to_string()
+                }
+            )
+        }
+    );
+    if !args.quiet || !consistent {
+        eprintln!(
+            "{}{consistency_note}",
+            if consistent { "" } else { "warning: " }
+        );
+    }
+    if !args.quiet {
+        eprintln!(
+            "KKT matrix of order {} ({} nonzeros, {}) factorised in {:.2} s; {} parameters × {} outcomes in {:.2} s; {:.2} s in all",
+            analysis.kkt_order,
+            analysis.kkt_nonzeros,
+            analysis.factorisation.name(),
+            analysis.factorisation_seconds,
+            all.len(),
+            outcomes.len(),
+            analysis.solve_seconds,
+            analysis_seconds
+        );
+    }
+    // Validation by re-solves.
+    let mut validation = Vec::new();
+    for p in &validate {
+        let k = analysis
+            .parameters
+            .iter()
+            .position(|s| s.parameter == *p)
+            .expect("validated parameters are analysed");
+        let s = &analysis.parameters[k];
+        let dp = args.step * s.value;
+        if !args.quiet {
+            eprintln!("re-solving at {} = {} ± {}", s.name, s.value, dp);
+        }
+        let (plus, it_plus) = resolve_outcomes(
+            &loaded,
+            args.reference.as_deref(),
+            *p,
+            s.value + dp,
+            &outcomes,
+        )?;
+        let (minus, it_minus) = resolve_outcomes(
+            &loaded,
+            args.reference.as_deref(),
+            *p,
+            s.value - dp,
+            &outcomes,
+        )?;
+        for (i, o) in outcomes.iter().enumerate() {
+            let resolved = (plus[i] - minus[i]) / (2.0 * dp);
+            let predicted = s.derivatives[i];
+            validation.push(ValidationRow {
+                parameter: s.name.clone(),
+                outcome: o.name().to_string(),
+                predicted,
+                resolved,
+                relative_error: (predicted - resolved).abs() / resolved.abs().max(1e-300),
+                validity: s.validity.name().to_string(),
+                iterations: [it_plus, it_minus],
+            });
+        }
+    }
+    // Only the requested parameters are reported as results (validation extras are in the
+    // validation table).
+    let reported: Vec<usize> = (0..analysis.parameters.len())
+        .filter(|&k| parameters.contains(&analysis.parameters[k].parameter))
+        .collect();
+    let dir = result_dir.path();
+    let write = |name: &str, text: &str| {
+        std::fs::write(dir.join(name), text)
+            .map_err(|e| format!("cannot write {}: {e}", dir.join(name).display()))
+    };
+    write("sensitivities.csv", &csv(&analysis, &reported))?;
+    write(
+        "sensitivities.md",
+        &markdown(
+            &loaded,
+            &analysis,
+            &reported,
+            &validation,
+            analysis_seconds,
+            &consistency_note,
+        ),
+    )?;
+    let panels: Vec<BarPanel> = (0..outcomes.len())
+        .map(|i| BarPanel {
+            title: format!(
+                "elasticity of {} ({} = {:.6})",
+                outcomes[i].name(),
+                outcomes[i].name(),
+                analysis.outcomes[i].1
+            ),
+            x_label: "(p / m) dm/dp".into(),
+            bars: ranked(&analysis, &reported, i)
+                .into_iter()
+                .filter(|&k| analysis.elasticity(k, i).is_finite())
+                .take(args.top)
+                .map(|k| {
+                    (
+                        analysis.parameters[k].name.clone(),
+                        analysis.elasticity(k, i),
+                    )
+                })
+                .collect(),
+        })
+        .collect();
+    let svg = render_bar_chart(
+        &format!(
+            "{} optimum, N = {}: largest elasticities",
+            loaded.criterion.name, loaded.settings.intervals
+        ),
+        &panels,
+    )
+    .map_err(|e| e.to_string())?;
+    write("elasticities.svg", &svg)?;
+    if !validation.is_empty() {
+        let mut v = String::from(
+            "parameter,outcome,predicted,resolved,relative_error,validity,iterations_plus,iterations_minus\n",
+        );
+        for r in &validation {
+            let _ = writeln!(
+                v,
+                "{},{},{:e},{:e},{:e},{},{},{}",
+                r.parameter,
+                r.outcome,
+                r.predicted,
+                r.resolved,
+                r.relative_error,
+                r.validity,
+                r.iterations[0],
+                r.iterations[1]
+            );
+        }
+        write("validation.csv", &v)?;
+    }
+    let provenance = Provenance::new(
+        &loaded.model_path,
+        loaded.model.source_hash.as_deref(),
+        Some(&loaded.criterion.name),
+        serde_json::json!({
+            "kind": "sensitivity",
+            "solution": crate::io::result_dir::absolute(&loaded.path).display().to_string(),
+            "criterion": loaded.criterion,
+            "scheme": loaded.settings.scheme.name(),
+            "intervals": loaded.settings.intervals,
+            "validate_step": args.step,
+        }),
+    )
+    .map_err(|e| e.to_string())?;
+    let summary = serde_json::json!({
+        "format_version": SENSITIVITY_FORMAT_VERSION,
+        "provenance": provenance,
+        "kkt": {
+            "order": analysis.kkt_order,
+            "nonzeros": analysis.kkt_nonzeros,
+            "stationarity_residual": analysis.stationarity_residual,
+            "factorisation": analysis.factorisation.name(),
+            "solves": if analysis.adjoint { "adjoint (one per outcome)" } else { "forward (one per parameter)" },
+            "pinned_rows": analysis.pinned_rows,
+            "envelope_consistency": consistency,
+            "consistent": consistent,
+            "solve_residual": analysis.solve_residual,
+            "free_variables": analysis.active.count_variables(crate::sensitivity::Activity::Inactive),
+            "variables_at_bounds": analysis.active.count_variables(crate::sensitivity::Activity::Lower)
+                + analysis.active.count_variables(crate::sensitivity::Activity::Upper),
+            "active_inequality_rows": analysis.active.count_rows(crate::sensitivity::Activity::Lower)
+                + analysis.active.count_rows(crate::sensitivity::Activity::Upper),
+            "weakly_active": analysis.active.degenerate.iter().map(|d| serde_json::json!({
+                "bound": d.name, "scaled_slack": d.scaled_slack,
+                "scaled_multiplier": d.scaled_multiplier, "held_active": d.held_active,
+            })).collect::<Vec<_>>(),
+        },
+        "outcomes": analysis.outcomes.iter().map(|(o, v)| serde_json::json!({
+            "name": o.name(), "unit": o.unit(), "value": v,
+        })).collect::<Vec<_>>(),
+        "parameters": reported.iter().map(|&k| {
+            let p = &analysis.parameters[k];
+            serde_json::json!({
+                "name": p.name, "unit": p.unit, "value": p.value,
+                "derivatives": p.derivatives,
+                "elasticities": (0..outcomes.len()).map(|i| analysis.elasticity(k, i)).collect::<Vec<_>>(),
+                "validity": p.validity.name(),
+                "limited_by": p.limited_by,
+            })
+        }).collect::<Vec<_>>(),
+        "envelope_check": reported.iter().filter_map(|&k| analysis.envelope.get(k).map(|(e, s)| serde_json::json!({
+            "parameter": analysis.parameters[k].name, "envelope": e, "kkt_solve": s,
+        }))).collect::<Vec<_>>(),
+        "validation": validation,
+        "seconds": {
+            "factorisation": analysis.factorisation_seconds,
+            "solves": analysis.solve_seconds,
+            "analysis_total": analysis_seconds,
+        },
+    });
+    write(
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
+    )?;
+    let target = result_dir.commit().map_err(|e| e.to_string())?;
+    if !args.quiet {
+        print_top(&analysis, &reported, 10);
+        if !validation.is_empty() {
+            println!(
+                "\nvalidation (central difference of re-solves at ±{:.1} %):",
+                100.0 * args.step
+            );
+            println!("{}", validation_table(&validation));
+        }
+        println!("written to {}", target.display());
+    }
+    Ok(0)
+}
+
+/// Reported parameters ranked by |elasticity| of outcome i (largest first; NaN last).
+fn ranked(a: &Analysis, reported: &[usize], i: usize) -> Vec<usize> {
+    let mut r = reported.to_vec();
+    r.sort_by(|&x, &y| {
+        let (ex, ey) = (a.elasticity(x, i).abs(), a.elasticity(y, i).abs());
+        ey.partial_cmp(&ex)
+            .unwrap_or_else(|| ex.is_nan().cmp(&ey.is_nan()))
+    });
+    r
+}
+
+fn csv(a: &Analysis, reported: &[usize]) -> String {
+    let mut s = String::from(
+        "parameter,unit,value,outcome,outcome_unit,outcome_value,derivative,elasticity,validity,limited_by\n",
+    );
+    for &k in reported {
+        let p = &a.parameters[k];
+        for (i, (o, v)) in a.outcomes.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{},{},{:e},{},{},{:e},{:e},{:e},{},\"{}\"",
+                p.name,
+                p.unit,
+                p.value,
+                o.name(),
+                o.unit(),
+                v,
+                p.derivatives[i],
+                a.elasticity(k, i),
+                p.validity.name(),
+                p.limited_by.join("; ")
+            );
+        }
+    }
+    s
+}
+
+fn validation_table(rows: &[ValidationRow]) -> String {
+    let mut s = String::from(
+        "| parameter | outcome | predicted dm/dp | re-solved (central difference) | relative error | validity |\n|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.6e} | {:.6e} | {:.2} % | {} |",
+            r.parameter,
+            r.outcome,
+            r.predicted,
+            r.resolved,
+            100.0 * r.relative_error,
+            r.validity
+        );
+    }
+    s
+}
+
+fn markdown(
+    loaded: &LoadedSolution,
+    a: &Analysis,
+    reported: &[usize],
+    validation: &[ValidationRow],
+    seconds: f64,
+    consistency_note: &str,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Sensitivities of the {} optimum (N = {}, {})\n",
+        loaded.criterion.name,
+        loaded.settings.intervals,
+        loaded.settings.scheme.name()
+    );
+    let _ = writeln!(
+        s,
+        "Solution `{}`, model `{}`. Derivatives of the re-optimised outcomes with respect to each parameter at the optimum (implicit function theorem on the KKT conditions; `pedalopt sensitivity`, module docs of `pedalopt::sensitivity`). Elasticity = (p / m) dm/dp: the % change of the outcome per % change of the parameter.\n",
+        loaded.path.display(),
+        loaded.model_path.display()
+    );
+    let _ = writeln!(
+        s,
+        "KKT matrix: order {}, {} nonzeros; stationarity residual of the stored multipliers {:.1e}; largest relative solve residual {:.1e}; {} variables at active bounds, {} active inequality rows; {:.2} s (factorisation {:.2} s).\n",
+        a.kkt_order,
+        a.kkt_nonzeros,
+        a.stationarity_residual,
+        a.solve_residual,
+        a.active
+            .count_variables(crate::sensitivity::Activity::Lower)
+            + a.active
+                .count_variables(crate::sensitivity::Activity::Upper),
+        a.active.count_rows(crate::sensitivity::Activity::Lower)
+            + a.active.count_rows(crate::sensitivity::Activity::Upper),
+        seconds,
+        a.factorisation_seconds
+    );
+    let _ = writeln!(s, "{}.\n", capitalise(consistency_note));
+    if a.active.degenerate.is_empty() {
+        let _ = writeln!(
+            s,
+            "No weakly active bound: every derivative is two-sided.\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Weakly active bounds (slack and multiplier both below {:.0e}; the optimum may be differentiable one-sidedly only, see the validity column): {}\n",
+            crate::sensitivity::DEGENERACY_LIMIT,
+            a.active
+                .degenerate
+                .iter()
+                .map(|d| d.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for (i, (o, v)) in a.outcomes.iter().enumerate() {
+        let _ = writeln!(s, "## {} = {:.6} {}\n", o.name(), v, o.unit());
+        let _ = writeln!(
+            s,
+            "| rank | parameter | value | dm/dp | elasticity | validity |\n|---|---|---|---|---|---|"
+        );
+        for (rank, k) in ranked(a, reported, i).into_iter().enumerate() {
+            let p = &a.parameters[k];
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.6} {} | {:.4e} {}/{} | {:.4} | {} |",
+                rank + 1,
+                p.name,
+                p.value,
+                p.unit,
+                p.derivatives[i],
+                o.unit(),
+                p.unit,
+                a.elasticity(k, i),
+                p.validity.name()
+            );
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(
+        s,
+        "## Envelope check of dJ*/dp\n\nThe criterion's derivative from the envelope theorem (no solve) and from the KKT solve; they agree when the multipliers and the derivatives are right.\n\n| parameter | envelope | KKT solve | relative difference |\n|---|---|---|---|"
+    );
+    for &k in reported {
+        if let Some((e, kk)) = a.envelope.get(k) {
+            let _ = writeln!(
+                s,
+                "| {} | {:.6e} | {:.6e} | {:.1e} |",
+                a.parameters[k].name,
+                e,
+                kk,
+                (e - kk).abs() / e.abs().max(kk.abs()).max(1e-300)
+            );
+        }
+    }
+    if !validation.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## Validation against re-solves\n\n{}",
+            validation_table(validation)
+        );
+    }
+    s
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+fn print_top(a: &Analysis, reported: &[usize], n: usize) {
+    for (i, (o, v)) in a.outcomes.iter().enumerate() {
+        println!("{} = {:.6} {}: largest elasticities", o.name(), v, o.unit());
+        for k in ranked(a, reported, i).into_iter().take(n) {
+            let p = &a.parameters[k];
+            let note = if p.validity == Validity::Both {
+                String::new()
+            } else {
+                format!("  ({})", p.validity.name())
+            };
+            println!(
+                "  {:<28} {:>+10.4}   dm/dp = {:+.4e} {}/{}{}",
+                p.name,
+                a.elasticity(k, i),
+                p.derivatives[i],
+                o.unit(),
+                p.unit,
+                note
+            );
+        }
+    }
+}

@@ -1,0 +1,859 @@
+//! Post-optimal sensitivities of a converged collocation optimum with respect to model
+//! parameters ([`ModelParameter`]): how much the optimum's outcomes ([`Outcome`]: the
+//! criterion's value, the metabolic power, the force effectiveness) change per unit change of
+//! a parameter, *re-optimised*, from one factorisation of the KKT matrix at the optimum.
+//!
+//! # The computation
+//!
+//! Ipopt's optimum (x*, λ, z_L, z_U) of `min f(x; p)` s.t. `g_L(p) ≤ g(x; p) ≤ g_U(p)`,
+//! `x_L ≤ x ≤ x_U` satisfies, in Ipopt's convention,
+//! `∇f + Jᵀλ − z_L + z_U = 0` (checked on the stored multipliers: [`STATIONARITY_LIMIT`]).
+//!
+//! 1. *Active set* ([`ActiveSet`]). A variable bound or an inequality row's bound is active
+//!    when its scaled multiplier exceeds its scaled slack (variables scaled by the DAE's
+//!    `variable_scale` s_j: slack (x − x_L)/s_j, multiplier z s_j; rows by the constraint scale
+//!    c_r: slack c_r (g − g_L), multiplier λ/c_r). At an interior-point optimum one of the two
+//!    is O(μ/other) ≈ 0, so the rule is clear-cut except where both are small: a *weakly
+//!    active* (degenerate) bound, max(slack, multiplier) < [`DEGENERACY_LIMIT`], is reported;
+//!    there the optimum is differentiable only one-sidedly (below).
+//! 2. *KKT matrix* over the free variables F and active rows A (equality rows and active
+//!    inequality rows as equalities at their active bound b_A; active variable bounds fix their
+//!    variables):
+//!    `K = [[H_FF, J_AFᵀ], [J_AF, 0]]`, H = ∇²ₓₓ(f + λᵀg) (the transcription's exact Hessian).
+//!    It is factorised once with faer's sparse symmetric-indefinite LBLᵀ (LU as the fallback,
+//!    `kkt` module docs), all parameters' right-hand sides solved together with one step of
+//!    iterative refinement; a relative residual above [`SOLVE_RESIDUAL_LIMIT`] is an error (K
+//!    singular: constraints dependent on the active set or second-order conditions failing).
+//! 3. *Per parameter* p, the implicit function theorem on `r = (∇_F L, g_A − b_A) = 0`:
+//!    `K (dx_F, dλ_A) = −(∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the NLP's
+//!    parameter derivatives from [`Transcription::parameter_derivative`]. One solve per
+//!    parameter gives the whole trajectory's change dx*/dp; each outcome's total derivative is
+//!    `dm/dp = ∂m/∂p + ∇ₓm · dx*/dp` (one back-substitution per parameter serves every outcome;
+//!    with more parameters than outcomes the adjoint `K μ = ∇m` would need fewer solves, which
+//!    no parameter set here comes close to needing — the factorisation dominates).
+//! 4. *Envelope check*: the criterion's value has `dJ*/dp = ∂f/∂p + λ_Aᵀ (∂g_A/∂p − ∂b_A/∂p)`
+//!    without any solve; both are reported and must agree ([`Analysis::envelope`]).
+//! 5. *One-sidedness*: for each weakly active bound the quantity that is ≈ 0 (the multiplier if
+//!    it is held active, the slack if it is free) must not decrease; its rate from step 3 says
+//!    for which sign of dp the derivative holds ([`Validity`]). With a strict active set the
+//!    derivative is two-sided.
+//!
+//! Nothing here solves an NLP; `pedalopt sensitivity --validate` compares against re-solves.
+
+mod kkt;
+pub mod outcome;
+
+pub use kkt::Factorisation;
+pub use outcome::{Outcome, UnknownOutcome};
+
+use crate::model::ModelParameter;
+use crate::ocp::PedalingDae;
+use crate::transcription::{Dae, Transcription};
+use kkt::Kkt;
+
+/// Largest scaled stationarity residual `max_j s_j |∇f + Jᵀλ − z_L + z_U|_j / max(1,
+/// max_j s_j |∇f_j|)` accepted from the stored multipliers. Ipopt's converged iterates at the
+/// default tolerance 1e-8 measure about 1e-9 (README, `pedalopt sensitivity` output); 1e-5
+/// refuses multipliers of another problem or a truncated run without rejecting a converged
+/// one.
+pub const STATIONARITY_LIMIT: f64 = 1e-5;
+
+/// Scaled slack and multiplier both below this mark a weakly active (degenerate) bound.
+pub const DEGENERACY_LIMIT: f64 = 1e-5;
+
+/// Largest relative difference between the envelope dJ*/dp and the KKT solve's accepted as
+/// consistent ([`Analysis::consistency`]). The two are equal at an exact optimum; at Ipopt's
+/// final iterate they differ by the amplification of what is left of the barrier (the bound
+/// multipliers of free variables, O(μ/slack)) through K⁻¹. Measured on ACT10 N = 50
+/// (2026-12-23): 5.8e-2 at `--tol 1e-8`, where re-solves at ±0.1 % disagreed with the
+/// predicted metabolic derivative by up to 85 %; 9.6e-6 at `--tol 1e-11`, where they agreed
+/// to 1.4e-5 (two-sided) and 0.6 % (one-sided).
+pub const CONSISTENCY_LIMIT: f64 = 1e-3;
+
+/// Largest relative residual ‖K d − b‖ / ‖b‖ of a KKT solve after refinement.
+pub const SOLVE_RESIDUAL_LIMIT: f64 = 1e-8;
+
+/// Why the sensitivities cannot be computed at this point.
+#[derive(Debug, thiserror::Error)]
+pub enum SensitivityError {
+    #[error("the multipliers have {got} {what}; the NLP has {expected}")]
+    Length {
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    #[error(
+        "the criterion has a term without second derivatives: the KKT matrix needs the exact Hessian of the Lagrangian"
+    )]
+    NoHessian,
+    #[error(
+        "the stored multipliers do not make the solution stationary: scaled residual {residual:.2e} at {at} (limit {limit:.0e}); not a converged optimum of this problem"
+    )]
+    NotStationary {
+        residual: f64,
+        at: String,
+        limit: f64,
+    },
+    #[error(
+        "the KKT matrix at the optimum is singular or ill-conditioned ({0}); the optimum is not a regular point (dependent active constraints or a flat direction) and has no sensitivities"
+    )]
+    Singular(String),
+    #[error("{0}")]
+    Evaluation(String),
+}
+
+/// Multipliers in Ipopt's convention (module docs), in the transcription's order.
+#[derive(Debug, Clone, Copy)]
+pub struct MultiplierSlices<'a> {
+    pub g: &'a [f64],
+    pub x_lower: &'a [f64],
+    pub x_upper: &'a [f64],
+}
+
+/// How a variable bound or a constraint row enters the KKT system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Activity {
+    /// Variable free / inequality row inactive.
+    Inactive,
+    /// At its lower bound (variable fixed there / row an equality at g_L).
+    Lower,
+    Upper,
+    /// Variable with x_L = x_U, or an equality row.
+    Fixed,
+}
+
+/// A bound that is weakly active (module docs, step 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Degenerate {
+    /// Variable or constraint name with its bound side.
+    pub name: String,
+    pub scaled_slack: f64,
+    pub scaled_multiplier: f64,
+    /// Held active (multiplier larger) or free.
+    pub held_active: bool,
+    target: Target,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Target {
+    Variable { j: usize, upper: bool },
+    Row { r: usize, upper: bool },
+}
+
+/// The classification of every bound (module docs, step 1).
+#[derive(Debug, Clone)]
+pub struct ActiveSet {
+    pub variables: Vec<Activity>,
+    pub rows: Vec<Activity>,
+    pub degenerate: Vec<Degenerate>,
+    /// How the weakly active bounds entered K.
+    pub policy: WeakPolicy,
+}
+
+impl ActiveSet {
+    pub fn count_variables(&self, a: Activity) -> usize {
+        self.variables.iter().filter(|v| **v == a).count()
+    }
+    pub fn count_rows(&self, a: Activity) -> usize {
+        self.rows.iter().filter(|v| **v == a).count()
+    }
+}
+
+/// For which signs of a parameter change the derivative holds (module docs, step 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Validity {
+    Both,
+    IncreaseOnly,
+    DecreaseOnly,
+    /// Weakly active bounds change activity for either sign of dp: the optimum may have a
+    /// kink in p (how large depends on those bounds' multipliers, which are small; re-solve
+    /// with `--validate` to see).
+    Neither,
+}
+
+impl Validity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Validity::Both => "two-sided",
+            Validity::IncreaseOnly => "one-sided: valid for p increasing",
+            Validity::DecreaseOnly => "one-sided: valid for p decreasing",
+            Validity::Neither => "kink: weakly active bounds move either way",
+        }
+    }
+}
+
+/// The derivatives of every outcome with respect to one parameter.
+#[derive(Debug, Clone)]
+pub struct ParameterSensitivity {
+    pub parameter: ModelParameter,
+    pub name: String,
+    pub unit: &'static str,
+    pub value: f64,
+    /// dm/dp per outcome, in the order of [`Analysis::outcomes`].
+    pub derivatives: Vec<f64>,
+    pub validity: Validity,
+    /// The weakly active bounds that restrict the validity.
+    pub limited_by: Vec<String>,
+}
+
+/// The result of [`analyse`].
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    pub outcomes: Vec<(Outcome, f64)>,
+    pub parameters: Vec<ParameterSensitivity>,
+    /// Per parameter: (envelope dJ*/dp, dJ*/dp from the KKT solve).
+    pub envelope: Vec<(f64, f64)>,
+    pub active: ActiveSet,
+    /// Active rows left out of K because all their variables are at active bounds.
+    pub pinned_rows: usize,
+    pub kkt_order: usize,
+    pub kkt_nonzeros: usize,
+    pub factorisation: Factorisation,
+    /// Adjoint solves (one per outcome; no weakly active bound) or forward (one per parameter).
+    pub adjoint: bool,
+    pub stationarity_residual: f64,
+    /// Largest relative residual of the KKT solves after refinement.
+    pub solve_residual: f64,
+    /// Wall times [s]: assembly and factorisation, solves and outcomes.
+    pub factorisation_seconds: f64,
+    pub solve_seconds: f64,
+}
+
+impl Analysis {
+    /// Largest relative difference of the envelope and KKT-solve dJ*/dp over the parameters
+    /// whose dJ*/dp is not negligible (elasticity above 1e-6), see [`CONSISTENCY_LIMIT`].
+    pub fn consistency(&self) -> f64 {
+        let j = self
+            .outcomes
+            .iter()
+            .find(|(o, _)| *o == Outcome::Objective)
+            .map(|(_, v)| *v);
+        let Some(j) = j else { return 0.0 };
+        self.parameters
+            .iter()
+            .zip(&self.envelope)
+            .filter(|(p, (e, _))| (p.value * e / j).abs() > 1e-6)
+            .map(|(_, (e, k))| (e - k).abs() / e.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// (p / m) dm/dp of parameter k and outcome i (NaN where m = 0).
+    pub fn elasticity(&self, k: usize, i: usize) -> f64 {
+        let p = &self.parameters[k];
+        let m = self.outcomes[i].1;
+        if m == 0.0 {
+            f64::NAN
+        } else {
+            p.value / m * p.derivatives[i]
+        }
+    }
+}
+
+/// Classify every bound at (x, multipliers) (module docs, step 1).
+pub fn active_set(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+) -> Result<ActiveSet, SensitivityError> {
+    let (n, m) = (t.n_x(), t.n_g());
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    let mut g = vec![0.0; m];
+    if !t.constraints(x, true, &mut g) {
+        return Err(SensitivityError::Evaluation(
+            "the constraints are not finite at the solution".into(),
+        ));
+    }
+    let nv = t.n_vars;
+    let mut degenerate = Vec::new();
+    let mut classify = |lower: (f64, f64),
+                        upper: (f64, f64),
+                        name: &dyn Fn() -> String,
+                        target: &dyn Fn(bool) -> Target|
+     -> Activity {
+        // (scaled slack, scaled multiplier) of each side; infinite bounds never bind.
+        let (sl, zl) = lower;
+        let (su, zu) = upper;
+        let side = if zl > sl && zl >= zu {
+            Some(false)
+        } else if zu > su {
+            Some(true)
+        } else {
+            None
+        };
+        for (up, s, z) in [(false, sl, zl), (true, su, zu)] {
+            if s.max(z) < DEGENERACY_LIMIT {
+                degenerate.push(Degenerate {
+                    name: format!("{} ({} bound)", name(), if up { "upper" } else { "lower" }),
+                    scaled_slack: s,
+                    scaled_multiplier: z,
+                    held_active: side == Some(up),
+                    target: target(up),
+                });
+            }
+        }
+        match side {
+            None => Activity::Inactive,
+            Some(false) => Activity::Lower,
+            Some(true) => Activity::Upper,
+        }
+    };
+    let mut variables = Vec::with_capacity(n);
+    for j in 0..n {
+        if xl[j] == xu[j] {
+            variables.push(Activity::Fixed);
+            continue;
+        }
+        let s = t.dae.variable_scale(j % nv);
+        let slack = |b: f64, d: f64| if b.is_finite() { d / s } else { f64::INFINITY };
+        let lower = (slack(xl[j], x[j] - xl[j]), mult.x_lower[j] * s);
+        let upper = (slack(xu[j], xu[j] - x[j]), mult.x_upper[j] * s);
+        let a = classify(lower, upper, &|| t.variable_name(j), &|upper| {
+            Target::Variable { j, upper }
+        });
+        variables.push(a);
+    }
+    let mut rows = Vec::with_capacity(m);
+    for r in 0..m {
+        if gl[r] == gu[r] {
+            rows.push(Activity::Fixed);
+            continue;
+        }
+        let c = t.constraint_scale(r);
+        let slack = |b: f64, d: f64| if b.is_finite() { c * d } else { f64::INFINITY };
+        let lower = (slack(gl[r], g[r] - gl[r]), (-mult.g[r] / c).max(0.0));
+        let upper = (slack(gu[r], gu[r] - g[r]), (mult.g[r] / c).max(0.0));
+        let a = classify(lower, upper, &|| t.constraint_name(r), &|upper| {
+            Target::Row { r, upper }
+        });
+        rows.push(a);
+    }
+    Ok(ActiveSet {
+        variables,
+        rows,
+        degenerate,
+        policy: WeakPolicy::Ratio,
+    })
+}
+
+/// Scaled stationarity residual of the stored multipliers over the variables that are not
+/// fixed, and where it is largest.
+pub fn stationarity(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+) -> Result<(f64, String), SensitivityError> {
+    let n = t.n_x();
+    let mut grad = vec![0.0; n];
+    if !t.gradient(x, true, &mut grad) {
+        return Err(SensitivityError::Evaluation(
+            "the objective gradient is not finite at the solution".into(),
+        ));
+    }
+    let m = t.n_g();
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    let mut res = grad.clone();
+    for ((r, c), v) in jacobian(t, x)? {
+        res[c] += v * mult.g[r];
+    }
+    let nv = t.n_vars;
+    let scale = |j: usize| t.dae.variable_scale(j % nv);
+    let norm = (0..n)
+        .map(|j| (scale(j) * grad[j]).abs())
+        .fold(1.0f64, f64::max);
+    let mut worst = (0.0, 0usize);
+    // Fixed variables (x_L = x_U, e.g. the crank-angle anchor) are parameters to Ipopt, which
+    // reports no bound multipliers for them.
+    for j in (0..n).filter(|&j| xl[j] != xu[j]) {
+        let e = scale(j) * (res[j] - mult.x_lower[j] + mult.x_upper[j]).abs() / norm;
+        if e > worst.0 || !e.is_finite() {
+            worst = (e, j);
+        }
+    }
+    Ok((worst.0, t.variable_name(worst.1)))
+}
+
+/// ((row, column), value) of one Jacobian entry.
+type JacobianEntry = ((usize, usize), f64);
+
+fn jacobian(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+) -> Result<Vec<JacobianEntry>, SensitivityError> {
+    let s = t.jacobian_structure();
+    let mut v = vec![0.0; s.len()];
+    if !t.jacobian_values(x, true, &mut v) {
+        return Err(SensitivityError::Evaluation(
+            "the constraint Jacobian is not finite at the solution".into(),
+        ));
+    }
+    Ok(s.into_iter().zip(v).collect())
+}
+
+/// The sensitivities of `outcomes` to `parameters` at the optimum (x, mult) of `t` (module
+/// docs). `t` must be the NLP the multipliers belong to.
+pub fn analyse(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    parameters: &[ModelParameter],
+    outcomes: &[Outcome],
+) -> Result<Analysis, SensitivityError> {
+    let started = std::time::Instant::now();
+    let (n, m) = (t.n_x(), t.n_g());
+    for (what, got, expected) in [
+        ("constraint multipliers", mult.g.len(), m),
+        ("lower-bound multipliers", mult.x_lower.len(), n),
+        ("upper-bound multipliers", mult.x_upper.len(), n),
+        ("variables", x.len(), n),
+    ] {
+        if got != expected {
+            return Err(SensitivityError::Length {
+                what,
+                got,
+                expected,
+            });
+        }
+    }
+    if t.dae.structure().hessian_pattern.is_none() || !t.has_hessian() {
+        return Err(SensitivityError::NoHessian);
+    }
+    let (residual, at) = stationarity(t, x, mult)?;
+    if residual.is_nan() || residual > STATIONARITY_LIMIT {
+        return Err(SensitivityError::NotStationary {
+            residual,
+            at,
+            limit: STATIONARITY_LIMIT,
+        });
+    }
+    let active = active_set(t, x, mult)?;
+    let first = analyse_with(
+        t,
+        x,
+        mult,
+        parameters,
+        outcomes,
+        active.clone(),
+        residual,
+        started,
+    );
+    let good = |r: &Result<Analysis, SensitivityError>| matches!(r, Ok(a) if a.consistency() <= CONSISTENCY_LIMIT);
+    if active.degenerate.is_empty() || good(&first) {
+        return first;
+    }
+    // The ratio rule can split a run of weakly active bounds into held and free ones that make
+    // the active constraints dependent (an excitation free between two held ones is fixed
+    // twice by the midpoint interpolation rows) or leave the result inconsistent: try holding
+    // them all active, then releasing them all, and keep the most consistent result.
+    let mut best = first;
+    for policy in [WeakPolicy::HoldAll, WeakPolicy::ReleaseAll] {
+        let other = analyse_with(
+            t,
+            x,
+            mult,
+            parameters,
+            outcomes,
+            with_weak_policy(&active, policy),
+            residual,
+            started,
+        );
+        let better = match (&best, &other) {
+            (Err(_), Ok(_)) => true,
+            (Ok(a), Ok(b)) => b.consistency() < a.consistency(),
+            _ => false,
+        };
+        if better {
+            best = other;
+        }
+        if good(&best) {
+            break;
+        }
+    }
+    best
+}
+
+/// How the weakly active bounds enter K.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WeakPolicy {
+    /// Active iff the scaled multiplier exceeds the scaled slack.
+    Ratio,
+    HoldAll,
+    ReleaseAll,
+}
+
+/// `active` with every weakly active bound held active at its side or released.
+fn with_weak_policy(active: &ActiveSet, policy: WeakPolicy) -> ActiveSet {
+    let mut out = active.clone();
+    out.policy = policy;
+    let hold = policy == WeakPolicy::HoldAll;
+    for d in out.degenerate.iter_mut() {
+        let side = |upper: bool| {
+            if upper {
+                Activity::Upper
+            } else {
+                Activity::Lower
+            }
+        };
+        match d.target {
+            Target::Variable { j, upper } => {
+                out.variables[j] = if hold {
+                    side(upper)
+                } else {
+                    Activity::Inactive
+                };
+            }
+            Target::Row { r, upper } => {
+                out.rows[r] = if hold {
+                    side(upper)
+                } else {
+                    Activity::Inactive
+                };
+            }
+        }
+        d.held_active = hold;
+    }
+    out
+}
+
+/// [`analyse`] at a given active set.
+#[allow(clippy::too_many_arguments)]
+fn analyse_with(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    parameters: &[ModelParameter],
+    outcomes: &[Outcome],
+    active: ActiveSet,
+    residual: f64,
+    started: std::time::Instant,
+) -> Result<Analysis, SensitivityError> {
+    let (n, m) = (t.n_x(), t.n_g());
+    // Index maps: free variable → KKT column, active row → KKT row (after the free ones).
+    let free: Vec<usize> = (0..n)
+        .filter(|&j| active.variables[j] == Activity::Inactive)
+        .collect();
+    // Active rows all of whose variables sit at active bounds (e.g. the midpoint
+    // interpolation of an excitation held at its minimum at both nodes) hold trivially and
+    // have no free column: they leave K (their multipliers are not unique) and must stay
+    // satisfied without any variable moving, which they do unless p moves them (checked per
+    // parameter below).
+    let jac = jacobian(t, x)?;
+    let mut has_free = vec![false; m];
+    for &((r, c), v) in &jac {
+        if v != 0.0 && active.variables[c] == Activity::Inactive {
+            has_free[r] = true;
+        }
+    }
+    let rows: Vec<usize> = (0..m)
+        .filter(|&r| active.rows[r] != Activity::Inactive && has_free[r])
+        .collect();
+    let pinned: Vec<usize> = (0..m)
+        .filter(|&r| active.rows[r] != Activity::Inactive && !has_free[r])
+        .collect();
+    let mut col_of = vec![usize::MAX; n];
+    for (k, &j) in free.iter().enumerate() {
+        col_of[j] = k;
+    }
+    let nf = free.len();
+    let mut row_of = vec![usize::MAX; m];
+    for (a, &r) in rows.iter().enumerate() {
+        row_of[r] = nf + a;
+    }
+    let order = nf + rows.len();
+    // Hessian of the Lagrangian (lower triangle) and Jacobian.
+    let hs = t.hessian_structure();
+    let mut hv = vec![0.0; hs.len()];
+    if !t.hessian_values(x, 1.0, mult.g, &mut hv) {
+        return Err(SensitivityError::Evaluation(
+            "the Hessian of the Lagrangian is not finite at the solution".into(),
+        ));
+    }
+    let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(2 * hs.len() + 2 * jac.len());
+    for (&(r, c), &v) in hs.iter().zip(&hv) {
+        let (kr, kc) = (col_of[r], col_of[c]);
+        if kr != usize::MAX && kc != usize::MAX {
+            triplets.push((kr, kc, v));
+            if kr != kc {
+                triplets.push((kc, kr, v));
+            }
+        }
+    }
+    for &((r, c), v) in &jac {
+        let (a, k) = (row_of[r], col_of[c]);
+        if a != usize::MAX && k != usize::MAX {
+            triplets.push((a, k, v));
+            triplets.push((k, a, v));
+        }
+    }
+    // Symmetric scaling K̃ = D K D with the NLP's scales (variables by s_j, multipliers by the
+    // row scale c_r), so that K̃'s entries are O(1) as Ipopt's scaled problem is; solved as
+    // K̃ y = D b, x = D y.
+    let nv = t.n_vars;
+    let dscale: Vec<f64> = free
+        .iter()
+        .map(|&j| t.dae.variable_scale(j % nv))
+        .chain(rows.iter().map(|&r| t.constraint_scale(r)))
+        .collect();
+    for tr in triplets.iter_mut() {
+        tr.2 *= dscale[tr.0] * dscale[tr.1];
+    }
+    // A column of K without any nonzero is a free variable the problem does not see at the
+    // optimum (no Hessian entry, no active constraint) or an active row without free
+    // variables: K is singular there; name it.
+    let mut seen = vec![false; order];
+    for tr in &triplets {
+        if tr.2 != 0.0 {
+            seen[tr.0] = true;
+        }
+    }
+    if let Some(i) = seen.iter().position(|s| !s) {
+        let count = seen.iter().filter(|s| !**s).count();
+        let what = if i < nf {
+            format!(
+                "free variable {} enters no active constraint and has no curvature",
+                t.variable_name(free[i])
+            )
+        } else {
+            format!(
+                "active constraint {} has no free variable",
+                t.constraint_name(rows[i - nf])
+            )
+        };
+        return Err(SensitivityError::Singular(format!(
+            "{what} ({count} such rows of K)"
+        )));
+    }
+    let mut k = Kkt::new(order, nf, triplets).map_err(SensitivityError::Singular)?;
+    let kkt_nonzeros = k.nonzeros();
+    let factorisation_seconds = started.elapsed().as_secs_f64();
+    let solve_started = std::time::Instant::now();
+    // Outcome values and gradients.
+    let mut values = Vec::new();
+    let mut grads = Vec::new();
+    for o in outcomes {
+        let (v, g) = o.evaluate(t, x).map_err(SensitivityError::Evaluation)?;
+        values.push((*o, v));
+        grads.push(g);
+    }
+    let bound_of = |r: usize, lo: f64, up: f64| match active.rows[r] {
+        Activity::Upper => up,
+        _ => lo,
+    };
+    // The NLP's and the outcomes' parameter derivatives, all parameters at once.
+    let derivs = t
+        .parameter_derivatives(x, true, parameters)
+        .map_err(SensitivityError::Evaluation)?;
+    let partials: Vec<Vec<f64>> = outcomes
+        .iter()
+        .map(|o| o.parameter_derivatives(t, x, parameters, &derivs))
+        .collect::<Result<_, _>>()
+        .map_err(SensitivityError::Evaluation)?;
+    // r_p = (∂(∇ₓL)_F/∂p, ∂(g − b)_A/∂p), one column per parameter.
+    let mut dgrad_ls = Vec::with_capacity(parameters.len());
+    let mut dress = Vec::with_capacity(parameters.len());
+    let mut r_p = faer::Mat::<f64>::zeros(order, parameters.len());
+    for (col, d) in derivs.iter().enumerate() {
+        let mut dgrad_l = d.gradient.clone();
+        for &(r, c, v) in &d.jacobian {
+            dgrad_l[c] += mult.g[r] * v;
+        }
+        let mut dres = d.constraints.clone();
+        for &(r, lo, up) in &d.bounds {
+            if active.rows[r] != Activity::Inactive {
+                dres[r] -= bound_of(r, lo, up);
+            }
+        }
+        for (kk, &j) in free.iter().enumerate() {
+            r_p[(kk, col)] = dgrad_l[j];
+        }
+        for (a, &r) in rows.iter().enumerate() {
+            r_p[(nf + a, col)] = dres[r];
+        }
+        dgrad_ls.push(dgrad_l);
+        dress.push(dres);
+    }
+    // K z = b through the scaled K̃: K̃ (D⁻¹ z) = D b.
+    let mut solve_scaled = |b: faer::Mat<f64>| -> Result<(faer::Mat<f64>, f64), SensitivityError> {
+        let mut b = b;
+        for col in 0..b.ncols() {
+            for i in 0..order {
+                b[(i, col)] *= dscale[i];
+            }
+        }
+        let (mut z, res) = k
+            .solve(&b, SOLVE_RESIDUAL_LIMIT)
+            .map_err(SensitivityError::Singular)?;
+        for col in 0..z.ncols() {
+            for i in 0..order {
+                z[(i, col)] *= dscale[i];
+            }
+        }
+        if res.is_nan() || res > SOLVE_RESIDUAL_LIMIT {
+            return Err(SensitivityError::Singular(format!(
+                "relative residual {res:.1e} of the KKT solves"
+            )));
+        }
+        Ok((z, res))
+    };
+    // Adjoint (one column per outcome) when no bound is weakly active, forward (one column
+    // per parameter, giving dx*/dp for the one-sidedness checks) otherwise.
+    let adjoint = active.degenerate.is_empty();
+    let (sol, adjoint_sol, solve_residual) = if adjoint {
+        let mut g = faer::Mat::<f64>::zeros(order, outcomes.len());
+        for (i, grad) in grads.iter().enumerate() {
+            for (kk, &j) in free.iter().enumerate() {
+                g[(kk, i)] = grad[j];
+            }
+        }
+        let (mu, res) = solve_scaled(g)?;
+        (None, Some(mu), res)
+    } else {
+        let (z, res) = solve_scaled(-&r_p)?;
+        (Some(z), None, res)
+    };
+    let factorisation = k.factorisation();
+    // Products with H (symmetric, lower stored) for the one-sidedness checks.
+    let h_times = |v: &[f64]| {
+        let mut out = vec![0.0; n];
+        for (&(r, c), &h) in hs.iter().zip(&hv) {
+            out[r] += h * v[c];
+            if r != c {
+                out[c] += h * v[r];
+            }
+        }
+        out
+    };
+    let mut parameters_out = Vec::new();
+    let mut envelope = Vec::new();
+    for (col, &p) in parameters.iter().enumerate() {
+        let (d, dgrad_l, dres) = (&derivs[col], &dgrad_ls[col], &dress[col]);
+        let mut dx = vec![0.0; n];
+        let mut dlambda = vec![0.0; m];
+        if let Some(sol) = &sol {
+            for (kk, &j) in free.iter().enumerate() {
+                dx[j] = sol[(kk, col)];
+            }
+            for (a, &r) in rows.iter().enumerate() {
+                dlambda[r] = sol[(nf + a, col)];
+            }
+        }
+        let mut derivatives = Vec::new();
+        for (i, o) in outcomes.iter().enumerate() {
+            let total = match &adjoint_sol {
+                // dm/dp = ∂m/∂p − μᵀ r_p with K μ = (∇_F m, 0).
+                Some(mu) => {
+                    partials[i][col] - (0..order).map(|q| mu[(q, i)] * r_p[(q, col)]).sum::<f64>()
+                }
+                None => {
+                    partials[i][col] + grads[i].iter().zip(&dx).map(|(g, v)| g * v).sum::<f64>()
+                }
+            };
+            derivatives.push(total);
+            if *o == Outcome::Objective {
+                let env = d.objective + rows.iter().map(|&r| mult.g[r] * dres[r]).sum::<f64>();
+                envelope.push((env, total));
+            }
+        }
+        // A pinned row the parameter moves cannot stay satisfied at this active set.
+        let moved_pinned: Vec<String> = pinned
+            .iter()
+            .filter(|&&r| {
+                (dres[r] * t.constraint_scale(r) * 0.01 * p.value(&t.dae.system.model)).abs()
+                    > DEGENERACY_LIMIT
+            })
+            .map(|&r| format!("{} (all its variables at bounds)", t.constraint_name(r)))
+            .collect();
+        // One-sidedness (module docs, step 5).
+        let (validity, limited_by) = if !moved_pinned.is_empty() {
+            (Validity::Neither, moved_pinned)
+        } else if active.degenerate.is_empty() {
+            (Validity::Both, Vec::new())
+        } else {
+            let hdx = h_times(&dx);
+            let mut jdx = vec![0.0; m];
+            let mut jt_dl = vec![0.0; n];
+            for &((r, c), v) in &jac {
+                jdx[r] += v * dx[c];
+                jt_dl[c] += v * dlambda[r];
+            }
+            let (mut plus, mut minus) = (true, true);
+            let mut limited = Vec::new();
+            let pv = p.value(&t.dae.system.model).abs();
+            for dg in &active.degenerate {
+                // Rate of the ≈ 0 quantity (in the same scaled units as its classification).
+                let rate = match (dg.target, dg.held_active) {
+                    (Target::Variable { j, upper }, true) => {
+                        let dz = dgrad_l[j] + hdx[j] + jt_dl[j];
+                        let s = t.dae.variable_scale(j % t.n_vars);
+                        s * if upper { -dz } else { dz }
+                    }
+                    (Target::Variable { j, upper }, false) => {
+                        let s = t.dae.variable_scale(j % t.n_vars);
+                        if upper { -dx[j] / s } else { dx[j] / s }
+                    }
+                    (Target::Row { r, upper }, true) => {
+                        let c = t.constraint_scale(r);
+                        if upper {
+                            dlambda[r] / c
+                        } else {
+                            -dlambda[r] / c
+                        }
+                    }
+                    (Target::Row { r, upper }, false) => {
+                        let c = t.constraint_scale(r);
+                        let dg_r = jdx[r] + d.constraints[r];
+                        let (dlo, dup) = d
+                            .bounds
+                            .iter()
+                            .filter(|b| b.0 == r)
+                            .fold((0.0, 0.0), |acc, b| (acc.0 + b.1, acc.1 + b.2));
+                        c * if upper { dup - dg_r } else { dg_r - dlo }
+                    }
+                };
+                // Relative to a 1 % change of p, a rate below the classification's own
+                // resolution does not move the bound.
+                let moved = rate * 0.01 * pv;
+                if moved.abs() > DEGENERACY_LIMIT {
+                    if moved > 0.0 {
+                        minus = false;
+                    } else {
+                        plus = false;
+                    }
+                    limited.push(dg.name.clone());
+                }
+            }
+            let v = match (plus, minus) {
+                (true, true) => Validity::Both,
+                (true, false) => Validity::IncreaseOnly,
+                (false, true) => Validity::DecreaseOnly,
+                (false, false) => Validity::Neither,
+            };
+            (v, limited)
+        };
+        parameters_out.push(ParameterSensitivity {
+            parameter: p,
+            name: p.name(&t.dae.system.model),
+            unit: p.unit(),
+            value: p.value(&t.dae.system.model),
+            derivatives,
+            validity,
+            limited_by,
+        });
+    }
+    Ok(Analysis {
+        outcomes: values,
+        parameters: parameters_out,
+        envelope,
+        active,
+        pinned_rows: pinned.len(),
+        kkt_order: order,
+        kkt_nonzeros,
+        factorisation,
+        adjoint,
+        stationarity_residual: residual,
+        solve_residual,
+        factorisation_seconds,
+        solve_seconds: solve_started.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,217 @@
+//! `pedalopt sensitivity` end to end at a small mesh: the predicted derivatives against
+//! central differences of warm-started re-solves (`--validate`), and the refusals of bad
+//! input (an unconverged solution, another model, an unknown parameter or outcome).
+
+mod support;
+
+use std::path::{Path, PathBuf};
+use support::cli::{pedalopt, pedalopt_ok, stderr};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "pedalopt-sensitivity-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A tightly converged solve (the sensitivities need it: `CONSISTENCY_LIMIT`).
+fn solve(dir: &Path, criterion: &str, nodes: &str, extra: &[&str]) -> PathBuf {
+    let out = dir.join(criterion);
+    let mut args = vec![
+        "solve",
+        "models/standard.toml",
+        "--criterion",
+        criterion,
+        "--nodes",
+        nodes,
+        "--tol",
+        "1e-11",
+        "--quiet",
+        "--out",
+    ];
+    let o = out.to_str().unwrap().to_string();
+    args.push(&o);
+    args.extend_from_slice(extra);
+    let run = pedalopt(&args);
+    // An unconverged solve exits with 1 and still writes its result.
+    assert!(
+        run.status.code() == Some(0) || run.status.code() == Some(1),
+        "{}",
+        stderr(&run)
+    );
+    out
+}
+
+/// (parameter, outcome, predicted, re-solved, relative error, validity) of validation.csv.
+fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
+    let text = std::fs::read_to_string(dir.join("validation.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].to_string(),
+                f[1].to_string(),
+                f[2].parse().unwrap(),
+                f[3].parse().unwrap(),
+                f[4].parse().unwrap(),
+                f[5].to_string(),
+            )
+        })
+        .collect()
+}
+
+/// The predicted derivatives of the objective, the metabolic power and the force
+/// effectiveness match re-solves at p (1 ± 0.1 %) within 5 % for a muscle, a frame and a task
+/// parameter where the derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16.
+#[test]
+fn predictions_match_re_solves_at_small_n() {
+    let dir = temp_dir("validate");
+    let params = "VAST.max_force,seat_tube_angle,cadence";
+    let mut table = Vec::new();
+    for criterion in ["ACT", "ENERGY", "TRACKING"] {
+        let sol = solve(&dir, criterion, "16", &[]);
+        let out = dir.join(format!("{criterion}-sens"));
+        let run = pedalopt_ok([
+            "sensitivity",
+            sol.to_str().unwrap(),
+            "--params",
+            params,
+            "--validate",
+            params,
+            "--step",
+            "0.001",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            !stderr(&run).contains("warning"),
+            "{criterion}: {}",
+            stderr(&run)
+        );
+        for row in validation(&out) {
+            table.push((criterion, row));
+        }
+    }
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for (criterion, (p, o, pred, res, err, validity)) in &table {
+        println!(
+            "{criterion} {p} {o}: predicted {pred:.6e}, re-solved {res:.6e}, {:.3} % ({validity})",
+            100.0 * err
+        );
+        if validity == "two-sided" {
+            checked += 1;
+            if *err > 0.05 {
+                failures.push(format!(
+                    "{criterion} {p} {o}: predicted {pred:e}, re-solved {res:e}"
+                ));
+            }
+        }
+    }
+    assert!(checked >= 12, "only {checked} two-sided rows were checked");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn bad_input_is_refused_with_named_errors() {
+    let dir = temp_dir("refusals");
+    // An unconverged solve (three iterations).
+    let sol = solve(&dir, "ACT", "8", &["--max-iter", "3", "--no-sequence"]);
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--out",
+        dir.join("a").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did not converge"), "{}", stderr(&o));
+    assert!(
+        !dir.join("a").exists(),
+        "no result directory for a refused run"
+    );
+    // A converged one, then another model file (an edited copy: its hash differs).
+    let sol = solve(&dir, "STRESS", "8", &[]);
+    let model = dir.join("edited.toml");
+    let text = std::fs::read_to_string("models/standard.toml").unwrap();
+    std::fs::write(&model, format!("{text}\n# edited\n")).unwrap();
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        dir.join("b").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("different contents"), "{}", stderr(&o));
+    // Unknown parameter and outcome names list what is available.
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--params",
+        "GMAX.optimal_length",
+        "--out",
+        dir.join("c").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("GMAX.optimal_length") && stderr(&o).contains("crank_length"),
+        "{}",
+        stderr(&o)
+    );
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--outcomes",
+        "muscle_work",
+        "--out",
+        dir.join("d").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("muscle_work") && stderr(&o).contains("metabolic"),
+        "{}",
+        stderr(&o)
+    );
+    // The accepted run writes a complete directory and keeps the envelope check.
+    let out = dir.join("e");
+    pedalopt_ok([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    for f in [
+        "summary.json",
+        "sensitivities.csv",
+        "sensitivities.md",
+        "elasticities.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary["kkt"]["consistent"],
+        serde_json::Value::Bool(true),
+        "{}",
+        summary["kkt"]
+    );
+    // Every parameter of the model appears in the CSV with every outcome.
+    let csv = std::fs::read_to_string(out.join("sensitivities.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 32 * 4);
+    // Not overwritten without --force.
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
