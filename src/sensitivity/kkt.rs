@@ -215,7 +215,7 @@ impl Kkt {
         let mut x = self.raw_solve(b);
         let mut res = relative_residual(b, &(b - &self.full * &x));
         for _ in 0..MAX_REFINEMENTS {
-            if res <= 0.1 * limit {
+            if res <= limit {
                 break;
             }
             let r = b - &self.full * &x;
