@@ -150,15 +150,21 @@ fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError
 
 /// ∂/∂(cadence) of an integrand carrying the factor 1/T = cadence/60 and nothing else that
 /// depends on the cadence: `g/c`, its gradient over c (the integrand is evaluated again).
-fn per_revolution_cadence_derivative(
+/// [`Criterion::parameter_derivative`] of a term written per revolution (a factor 1/T) that
+/// depends on no other parameter.
+fn per_revolution_parameter_derivative(
     term: &dyn Criterion,
     point: &PointState,
+    param: ModelParameter,
     grad: &mut [f64],
-) -> f64 {
+) -> Option<f64> {
+    if param != ModelParameter::Cadence {
+        return independent(grad);
+    }
     let c = point.system.model.task.cadence_rpm;
     let g = term.integrand(point, grad);
     grad.iter_mut().for_each(|d| *d /= c);
-    g / c
+    Some(g / c)
 }
 
 /// `Some(0)` with a zero gradient: the integrand does not depend on the parameter.
@@ -215,10 +221,7 @@ impl Criterion for Activation {
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        match param {
-            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
-            _ => independent(grad),
-        }
+        per_revolution_parameter_derivative(self, p, param, grad)
     }
 }
 
@@ -740,10 +743,7 @@ impl Criterion for PassiveMoments {
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        match param {
-            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
-            _ => independent(grad),
-        }
+        per_revolution_parameter_derivative(self, p, param, grad)
     }
 }
 
@@ -979,10 +979,7 @@ impl Criterion for Tracking {
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        match param {
-            ModelParameter::Cadence => Some(per_revolution_cadence_derivative(self, p, grad)),
-            _ => independent(grad),
-        }
+        per_revolution_parameter_derivative(self, p, param, grad)
     }
 }
 

@@ -26,7 +26,13 @@ fn config(kind: &str, exponent: f64) -> TermConfig {
     }
 }
 
-fn check_kind(kind: &str, exponent: f64) -> TermCheck {
+/// The standard model, its reference and a 3-interval ACT3 NLP at the default guess (the
+/// points the term checks evaluate at).
+fn small_nlp() -> (
+    crate::system::System,
+    crate::reference::ReferenceSet,
+    crate::nlp::CollocationNlp<crate::ocp::PedalingDae>,
+) {
     let sys =
         crate::commands::load_system(&crate::paths::crate_root().join("models/standard.toml"))
             .unwrap();
@@ -40,6 +46,11 @@ fn check_kind(kind: &str, exponent: f64) -> TermCheck {
         mesh_sequence: Vec::new(),
     };
     let (nlp, _) = build_nlp(&sys, &settings, &reference).unwrap();
+    (sys, reference, nlp)
+}
+
+fn check_kind(kind: &str, exponent: f64) -> TermCheck {
+    let (sys, reference, nlp) = small_nlp();
     let layout = nlp.transcription.dae.layout;
     let lookup = |name: &str| tracked_channel(&reference, name);
     let cfg = config(kind, exponent);
@@ -146,18 +157,7 @@ fn tracking_derivatives() {
 #[test]
 fn parameter_derivatives_match_central_differences() {
     use crate::model::ModelParameter;
-    let path = crate::paths::crate_root().join("models/standard.toml");
-    let sys = crate::commands::load_system(&path).unwrap();
-    let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
-    let settings = SolveSettings {
-        criterion: CriterionConfig::preset("ACT", Some(3.0)).unwrap(),
-        intervals: 3,
-        scheme: Scheme::HermiteSimpson,
-        guess: GuessSource::Default,
-        ipopt: Default::default(),
-        mesh_sequence: Vec::new(),
-    };
-    let (nlp, _) = build_nlp(&sys, &settings, &reference).unwrap();
+    let (sys, _, nlp) = small_nlp();
     let layout = nlp.transcription.dae.layout;
     let term_for = |sys: &crate::system::System, kind: &str| {
         let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
