@@ -167,6 +167,20 @@ fn per_revolution_parameter_derivative(
     Some(g / c)
 }
 
+/// The energetics model's input for global muscle `id` at a point.
+fn energetics_input(p: &PointState, id: usize) -> EnergeticsInput {
+    let ev = &p.muscles[id];
+    EnergeticsInput {
+        excitation: p.excitation(id),
+        activation: p.activation(id),
+        l_norm: p.fibre_length(id),
+        v_norm: p.fibre_velocity(id),
+        ce_force: ev.ce_force,
+        fiso: ev.fiso,
+        d_fiso: ev.d_fiso,
+    }
+}
+
 /// `Some(0)` with a zero gradient: the integrand does not depend on the parameter.
 fn independent(grad: &mut [f64]) -> Option<f64> {
     grad.iter_mut().for_each(|d| *d = 0.0);
@@ -363,15 +377,7 @@ impl Criterion for Metabolic {
         for id in 0..2 * n {
             let mp = &p.system.model.muscles[id % n];
             let ev = &p.muscles[id];
-            let input = EnergeticsInput {
-                excitation: p.excitation(id),
-                activation: p.activation(id),
-                l_norm: p.fibre_length(id),
-                v_norm: p.fibre_velocity(id),
-                ce_force: ev.ce_force,
-                fiso: ev.fiso,
-                d_fiso: ev.d_fiso,
-            };
+            let input = energetics_input(p, id);
             let (rate, d) = energetics::smoothed(mp, &p.system.model.energetics, &input);
             g += rate.total;
             let dfce = ev.d_ce_force;
@@ -453,16 +459,7 @@ impl Criterion for Metabolic {
         let mut g = 0.0;
         for id in [m, m + n] {
             let mp = &p.system.model.muscles[m];
-            let ev = &p.muscles[id];
-            let input = EnergeticsInput {
-                excitation: p.excitation(id),
-                activation: p.activation(id),
-                l_norm: p.fibre_length(id),
-                v_norm: p.fibre_velocity(id),
-                ce_force: ev.ce_force,
-                fiso: ev.fiso,
-                d_fiso: ev.d_fiso,
-            };
+            let input = energetics_input(p, id);
             let (rate, _) = energetics::smoothed(mp, &p.system.model.energetics, &input);
             g += rate.total / fmax;
         }
