@@ -235,3 +235,14 @@ fn tracking_and_activation_nlp_parameter_derivatives_match_central_differences()
     check("TRACKING", &params);
     check("ACT", &params);
 }
+
+/// The stress criterion, whose term depends on the tendon slack lengths.
+#[test]
+fn stress_nlp_parameter_derivatives_match_central_differences() {
+    let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
+    let params: Vec<ModelParameter> = (0..model.muscles.len())
+        .map(ModelParameter::TendonSlackLength)
+        .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
+        .collect();
+    check("STRESS", &params);
+}

@@ -205,7 +205,7 @@ fn bad_input_is_refused_with_named_errors() {
     );
     // Every parameter of the model appears in the CSV with every outcome.
     let csv = std::fs::read_to_string(out.join("sensitivities.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 32 * 4);
+    assert_eq!(csv.lines().count(), 1 + 41 * 4);
     // Not overwritten without --force.
     let o = pedalopt([
         "sensitivity",

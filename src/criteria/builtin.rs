@@ -341,14 +341,52 @@ impl Criterion for Stress {
             }
         }
     }
-    /// F/F_max = f_SE(l̃, L_MTU) does not depend on F_max (nor on any other parameter here).
+    /// F/F_max = f_SE(l̃, L_MTU) does not depend on F_max; of the parameters here only a
+    /// tendon slack length L_s moves it: with s = F/F_max and k = e s^(e−1)/F_max,
+    /// ∂g/∂L_s = k F_q and ∂(k ∂F/∂z)/∂L_s = e(e−1) s^(e−2) F_q/F_max² ∂F/∂z + k ∂²F/∂z∂L_s
+    /// ([`crate::muscle::contraction::slack_length_derivatives`]), for that muscle's two legs.
     fn parameter_derivative(
         &self,
-        _p: &PointState,
-        _param: ModelParameter,
+        p: &PointState,
+        param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        independent(grad)
+        let ModelParameter::TendonSlackLength(muscle) = param else {
+            return independent(grad);
+        };
+        grad.iter_mut().for_each(|d| *d = 0.0);
+        let n = p.system.n_muscles();
+        let e = self.exponent;
+        let mut g = 0.0;
+        let mut c = 0;
+        for id in 0..2 * n {
+            let mp = &p.system.model.muscles[id % n];
+            let psi = muscle_psi_dependencies(&mp.path);
+            if id % n != muscle {
+                c += 1 + psi.len();
+                continue;
+            }
+            let ev = &p.muscles[id];
+            let path = &p.paths[id / n][id % n];
+            let d = crate::muscle::contraction::slack_length_derivatives(
+                mp,
+                p.fibre_length(id),
+                path.length,
+            );
+            let s = ev.tendon_force / mp.max_force;
+            let k = e * s.powf(e - 1.0) / mp.max_force;
+            let k_q =
+                e * (e - 1.0) * s.powf(e - 2.0) * d.tendon_force / (mp.max_force * mp.max_force);
+            g += k * d.tendon_force;
+            grad[c] = k_q * ev.d_tendon_force[0] + k * d.d_tendon_force[0];
+            c += 1;
+            for kk in psi {
+                grad[c] = (k_q * ev.d_tendon_force[1] + k * d.d_tendon_force[1])
+                    * length_psi_derivative(path, kk);
+                c += 1;
+            }
+        }
+        Some(g)
     }
 }
 
@@ -650,13 +688,18 @@ impl Criterion for ForceRate {
             }
         }
     }
-    /// Ḟ/F_max does not depend on F_max (nor on any other parameter here).
+    /// Ḟ/F_max does not depend on F_max, time constants, the frame or the task; its
+    /// derivative with respect to a tendon slack length is not provided (`None`:
+    /// `pedalopt sensitivity` refuses L_s for a criterion with this term).
     fn parameter_derivative(
         &self,
         _p: &PointState,
-        _param: ModelParameter,
+        param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
+        if matches!(param, ModelParameter::TendonSlackLength(_)) {
+            return None;
+        }
         independent(grad)
     }
 }

@@ -195,9 +195,14 @@ fn parameter_derivatives_match_central_differences() {
                 let x = layout.point(&nlp.initial, p);
                 let ps = crate::point::point_state(&sys, &layout, x);
                 let mut dgrad = vec![f64::NAN; deps.len()];
-                let dg = term
-                    .parameter_derivative(&ps, param, &mut dgrad)
-                    .unwrap_or_else(|| panic!("{kind}: no derivative for {param:?}"));
+                // The one derivative not provided (documented on ForceRate).
+                let refused =
+                    kind == "force_rate" && matches!(param, ModelParameter::TendonSlackLength(_));
+                let Some(dg) = term.parameter_derivative(&ps, param, &mut dgrad) else {
+                    assert!(refused, "{kind}: no derivative for {param:?}");
+                    continue;
+                };
+                assert!(!refused, "{kind}: unexpected derivative for {param:?}");
                 let fd = (plus[p].0 - minus[p].0) / (2.0 * h);
                 let scale = plus[p].0.abs().max(1e-12) / v.abs();
                 assert!(

@@ -12,6 +12,7 @@
 //! | `<MUSCLE>.max_force` | F_max of a muscle (both legs); mass and volume ∝ F_max (Umberger et al. 2003) | N |
 //! | `<MUSCLE>.activation_time` | activation time constant T_act (both legs) | s |
 //! | `<MUSCLE>.deactivation_time` | deactivation time constant T_deact (both legs) | s |
+//! | `<MUSCLE>.tendon_slack_length` | tendon slack length L_s (both legs) | m |
 //! | `crank_length` | crank length | m |
 //! | `hip_to_crank_distance` | distance d from the crank axis to the hip; hip = d (−cos α, sin α) | m |
 //! | `seat_tube_angle` | seat-tube angle α above horizontal | deg |
@@ -25,8 +26,8 @@
 //! changes k by `k' = k (P'/P) (c/c')^e`, so the task stays "P watts at c rpm"; with k held
 //! fixed a 1 % change of cadence would move the load's power by 3 %, out of the ±1 % band.
 //!
-//! Not (yet) available: a muscle's L_opt and L_slack, path-polynomial moment-arm scales and
-//! segment lengths; naming one is an [`UnknownParameter`] error that lists what is.
+//! Not (yet) available: a muscle's L_opt, path-polynomial moment-arm scales and segment
+//! lengths; naming one is an [`UnknownParameter`] error that lists what is.
 
 use super::Model;
 
@@ -39,6 +40,8 @@ pub enum ModelParameter {
     ActivationTime(usize),
     /// Deactivation time constant of muscle `m` [s].
     DeactivationTime(usize),
+    /// Tendon slack length of muscle `m` [m].
+    TendonSlackLength(usize),
     CrankLength,
     HipToCrankDistance,
     SeatTubeAngle,
@@ -63,7 +66,12 @@ pub struct InvalidParameterValue {
     pub reason: String,
 }
 
-const MUSCLE_FIELDS: [&str; 3] = ["max_force", "activation_time", "deactivation_time"];
+const MUSCLE_FIELDS: [&str; 4] = [
+    "max_force",
+    "activation_time",
+    "deactivation_time",
+    "tendon_slack_length",
+];
 const GLOBAL: [(&str, ModelParameter); 5] = [
     ("crank_length", ModelParameter::CrankLength),
     ("hip_to_crank_distance", ModelParameter::HipToCrankDistance),
@@ -73,7 +81,8 @@ const GLOBAL: [(&str, ModelParameter); 5] = [
 ];
 
 impl ModelParameter {
-    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, then the frame and task.
+    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, L_s, then the frame and
+    /// task.
     pub fn all(model: &Model) -> Vec<ModelParameter> {
         let mut out = Vec::new();
         for m in 0..model.muscles.len() {
@@ -82,6 +91,9 @@ impl ModelParameter {
         for m in 0..model.muscles.len() {
             out.push(ModelParameter::ActivationTime(m));
             out.push(ModelParameter::DeactivationTime(m));
+        }
+        for m in 0..model.muscles.len() {
+            out.push(ModelParameter::TendonSlackLength(m));
         }
         out.extend(GLOBAL.iter().map(|(_, p)| *p));
         out
@@ -116,6 +128,7 @@ impl ModelParameter {
             "max_force" => Ok(ModelParameter::MaxForce(m)),
             "activation_time" => Ok(ModelParameter::ActivationTime(m)),
             "deactivation_time" => Ok(ModelParameter::DeactivationTime(m)),
+            "tendon_slack_length" => Ok(ModelParameter::TendonSlackLength(m)),
             _ => Err(unknown()),
         }
     }
@@ -127,6 +140,7 @@ impl ModelParameter {
             ModelParameter::MaxForce(m) => format!("{}.max_force", muscle(m)),
             ModelParameter::ActivationTime(m) => format!("{}.activation_time", muscle(m)),
             ModelParameter::DeactivationTime(m) => format!("{}.deactivation_time", muscle(m)),
+            ModelParameter::TendonSlackLength(m) => format!("{}.tendon_slack_length", muscle(m)),
             p => GLOBAL
                 .iter()
                 .find(|(_, q)| *q == p)
@@ -139,7 +153,9 @@ impl ModelParameter {
         match self {
             ModelParameter::MaxForce(_) => "N",
             ModelParameter::ActivationTime(_) | ModelParameter::DeactivationTime(_) => "s",
-            ModelParameter::CrankLength | ModelParameter::HipToCrankDistance => "m",
+            ModelParameter::CrankLength
+            | ModelParameter::HipToCrankDistance
+            | ModelParameter::TendonSlackLength(_) => "m",
             ModelParameter::SeatTubeAngle => "deg",
             ModelParameter::Cadence => "rpm",
             ModelParameter::PowerTarget => "W",
@@ -152,6 +168,7 @@ impl ModelParameter {
             ModelParameter::MaxForce(m) => model.muscles[m].max_force,
             ModelParameter::ActivationTime(m) => model.muscles[m].activation_time,
             ModelParameter::DeactivationTime(m) => model.muscles[m].deactivation_time,
+            ModelParameter::TendonSlackLength(m) => model.muscles[m].tendon_slack_length,
             ModelParameter::CrankLength => model.crank_length,
             ModelParameter::HipToCrankDistance => hip_polar(model).0,
             ModelParameter::SeatTubeAngle => hip_polar(model).1.to_degrees(),
@@ -194,6 +211,14 @@ impl ModelParameter {
                     return Err(invalid("time constants must be positive and finite"));
                 }
                 out.muscles[m].deactivation_time = value;
+            }
+            ModelParameter::TendonSlackLength(m) => {
+                if !positive {
+                    return Err(invalid(
+                        "the tendon slack length must be positive and finite",
+                    ));
+                }
+                out.muscles[m].tendon_slack_length = value;
             }
             ModelParameter::CrankLength => {
                 if !positive {
@@ -285,6 +310,7 @@ mod tests {
             assert_eq!(ModelParameter::parse(&p.name(&m), &m), Ok(p));
         }
         let e = ModelParameter::parse("GMAX.optimal_length", &m).unwrap_err();
+        assert!(e.to_string().contains("tendon_slack_length"), "{e}");
         assert!(e.to_string().contains("GMAX.optimal_length"), "{e}");
         assert!(e.to_string().contains("crank_length"), "{e}");
         assert!(ModelParameter::parse("NOPE.max_force", &m).is_err());

@@ -580,6 +580,49 @@ pub fn parameter_sensitivities(
     }
 }
 
+/// Derivatives with respect to the tendon slack length L_s of [`evaluate`]'s residual and
+/// tendon force and of their partial derivatives with respect to (l̃, L_MTU), at fixed
+/// (a, l̃, ṽ, L_MTU) — what the post-optimal sensitivities need (`crate::ocp` parameter
+/// derivatives).
+///
+/// Only the tendon's normalised extension x depends on L_s (module docs), with
+/// `x_q = ∂x/∂L_s = −L_SE/(ε_SE L_s²)`, `x_l̃ = −L_opt ρ'/(ε_SE L_s)`, `x_L = 1/(ε_SE L_s)` and
+/// `∂x_l̃/∂L_s = −x_l̃/L_s`, `∂x_L/∂L_s = −x_L/L_s`, so with f = f_SE(x):
+/// `∂r/∂L_s = f' x_q`, `∂(∂r/∂z)/∂L_s = f'' x_q x_z − f' x_z / L_s` for z ∈ {l̃, L_MTU}, and
+/// the tendon force the same times F_max.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlackLengthDerivatives {
+    /// ∂residual/∂L_s [1/m].
+    pub residual: f64,
+    /// ∂/∂L_s of ∂residual/∂(l̃, L_MTU).
+    pub d_residual: [f64; 2],
+    /// ∂F_SE/∂L_s [N/m].
+    pub tendon_force: f64,
+    /// ∂/∂L_s of ∂F_SE/∂(l̃, L_MTU).
+    pub d_tendon_force: [f64; 2],
+}
+
+/// [`SlackLengthDerivatives`] of muscle `m` at (l̃, L_MTU).
+pub fn slack_length_derivatives(
+    m: &MuscleParams,
+    l_norm: f64,
+    mtu_length: f64,
+) -> SlackLengthDerivatives {
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let ls = m.tendon_slack_length;
+    let ext = tendon.extension_at_fmax;
+    let (_, f1, f2) = QuadraticElastic::eval2(tendon.extension);
+    let x_q = -tendon.length / (ext * ls);
+    let x_z = [-m.optimal_length * tendon.projection.d_rho / ext, 1.0 / ext];
+    let d = x_z.map(|xz| f2 * x_q * xz - f1 * xz / ls);
+    SlackLengthDerivatives {
+        residual: f1 * x_q,
+        d_residual: d,
+        tendon_force: m.max_force * f1 * x_q,
+        d_tendon_force: d.map(|v| m.max_force * v),
+    }
+}
+
 /// Static equilibrium (ṽ = 0) of a muscle at activation `a` and MTU length `L_MTU`, with the
 /// sensitivities of its fibre length and tendon force to (F_max, L_opt, L_slack, L_MTU).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -637,6 +680,52 @@ pub fn isometric_solution(m: &MuscleParams, a: f64, mtu_length: f64) -> Option<I
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slack_length_derivatives_match_central_differences() {
+        let base =
+            crate::model::Model::load(&crate::paths::crate_root().join("models/standard.toml"))
+                .unwrap();
+        for (k, mp) in base.muscles.iter().enumerate() {
+            // A point with a stretched tendon (force well above the smoothing width).
+            let l_norm = 0.9;
+            let rho = FibreProjection::at(mp, l_norm).rho;
+            let mtu =
+                mp.optimal_length * rho + mp.tendon_slack_length * (1.0 + 0.6 * mp.tendon_strain);
+            let d = slack_length_derivatives(mp, l_norm, mtu);
+            let h = 1e-7 * mp.tendon_slack_length;
+            let at = |ls: f64| {
+                let mut q = mp.clone();
+                q.tendon_slack_length = ls;
+                evaluate(&q, 0.4, l_norm, 0.3, mtu)
+            };
+            let (p, m) = (
+                at(mp.tendon_slack_length + h),
+                at(mp.tendon_slack_length - h),
+            );
+            let fd = |a: f64, b: f64| (a - b) / (2.0 * h);
+            let pairs = [
+                (d.residual, fd(p.residual, m.residual)),
+                (d.d_residual[0], fd(p.d_residual[1], m.d_residual[1])),
+                (d.d_residual[1], fd(p.d_residual[3], m.d_residual[3])),
+                (d.tendon_force, fd(p.tendon_force, m.tendon_force)),
+                (
+                    d.d_tendon_force[0],
+                    fd(p.d_tendon_force[0], m.d_tendon_force[0]),
+                ),
+                (
+                    d.d_tendon_force[1],
+                    fd(p.d_tendon_force[1], m.d_tendon_force[1]),
+                ),
+            ];
+            for (i, (a, f)) in pairs.iter().enumerate() {
+                assert!(
+                    (a - f).abs() <= 1e-6 * (1.0 + f.abs()),
+                    "muscle {k} entry {i}: {a} vs {f}"
+                );
+            }
+        }
+    }
     use crate::finite_diff::{DerivativeStats, fd_reference};
     use crate::muscle::tests::lcg;
     use crate::muscle::tests::test_muscle;

@@ -8,6 +8,9 @@
 //!   normalised by F_max and does not change; the criteria's terms say their own.
 //! - `<MUSCLE>.activation_time`, `.deactivation_time`: the activation rate
 //!   ([`crate::muscle::activation::activation_rate_time_derivatives`]).
+//! - `<MUSCLE>.tendon_slack_length`: the force equilibrium (rows 25…) and the joint-moment
+//!   rows through the tendon's extension
+//!   ([`crate::muscle::contraction::slack_length_derivatives`]), both legs.
 //! - `crank_length` r: the pedal `P = σ r (sin θ, cos θ)` and its θ-derivatives are linear in
 //!   r, so the loop-closure rows' pedal parts and the crank row's `Σ P'·λ` change by
 //!   (part)/r.
@@ -22,6 +25,7 @@
 use super::{PedalingDae, rows};
 use crate::model::ModelParameter;
 use crate::muscle::activation::activation_rate_time_derivatives;
+use crate::muscle::contraction::slack_length_derivatives;
 use crate::point::PointState;
 use crate::skeleton::kinematics::pedal;
 use crate::skeleton::{JOINT_MAP, Leg};
@@ -127,6 +131,50 @@ impl PedalingDae {
                         .push((6 + id, l.excitation + id, d[1][t]));
                     out.derivative_jacobian
                         .push((6 + id, l.activation + id, d[2][t]));
+                }
+            }
+            ModelParameter::TendonSlackLength(m) => {
+                let mp = &model.muscles[m];
+                for leg in Leg::BOTH {
+                    let li = leg as usize;
+                    let i0 = leg.first_coordinate();
+                    let id = sys.muscle_id(leg, m);
+                    let path = &ps.paths[li][m];
+                    let d = slack_length_derivatives(mp, x[l.fibre_length + id], path.length);
+                    // Force equilibrium.
+                    let r = rows::MUSCLE + id;
+                    out.path.push((r, d.residual));
+                    out.path_jacobian
+                        .push((r, l.fibre_length + id, d.d_residual[0]));
+                    for &k in &self.muscle_psi[m] {
+                        out.path_jacobian.push((
+                            r,
+                            crate::point::psi_column(l, li, k),
+                            d.d_residual[1] * crate::point::length_psi_derivative(path, k),
+                        ));
+                    }
+                    // Joint moments −r_j F_SE.
+                    for j in 0..3 {
+                        if !self.joint_muscles[j].contains(&m) {
+                            continue;
+                        }
+                        let r = rows::TORQUE + 3 * li + j;
+                        out.path.push((r, -path.moment_arm[j] * d.tendon_force));
+                        for k in 0..3 {
+                            let dl = crate::point::length_psi_derivative(path, k);
+                            let v =
+                                -(path.moment_arm_derivative[j] * JOINT_MAP[j][k] * d.tendon_force
+                                    + path.moment_arm[j] * d.d_tendon_force[1] * dl);
+                            if v != 0.0 {
+                                out.path_jacobian.push((r, l.q + i0 + k, v));
+                            }
+                        }
+                        out.path_jacobian.push((
+                            r,
+                            l.fibre_length + id,
+                            -path.moment_arm[j] * d.d_tendon_force[0],
+                        ));
+                    }
                 }
             }
             ModelParameter::CrankLength => {
