@@ -262,6 +262,30 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
     let (nlp, _) = build_nlp(&sys, &loaded.settings, &reference).map_err(|e| e.to_string())?;
     let mut t = nlp.transcription;
+    // With `all`, leave out (and name) the parameters a criterion term cannot differentiate.
+    let mut parameters = parameters;
+    let mut skipped = Vec::new();
+    if args.params.iter().any(|n| n == "all") {
+        let x0 = &loaded.x[..t.n_vars];
+        parameters.retain(|&p| {
+            let mut out = vec![crate::transcription::PointParameterDerivative::default()];
+            match crate::transcription::ParametricDae::point_parameter_derivatives(
+                &t.dae,
+                &[p],
+                x0,
+                &mut out,
+            ) {
+                Ok(()) => true,
+                Err(why) => {
+                    skipped.push(why);
+                    false
+                }
+            }
+        });
+        if !skipped.is_empty() && !args.quiet {
+            eprintln!("left out of `all`: {}", skipped.join("; "));
+        }
+    }
     let mult = MultiplierSlices {
         g: &loaded.multipliers.g,
         x_lower: &loaded.multipliers.x_lower,
@@ -496,6 +520,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "parameter": analysis.parameters[k].name, "envelope": e, "kkt_solve": s,
         }))).collect::<Vec<_>>(),
         "validation": validation,
+        "left_out": skipped,
         "seconds": {
             "factorisation": analysis.factorisation_seconds,
             "solves": analysis.solve_seconds,
