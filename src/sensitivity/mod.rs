@@ -25,12 +25,12 @@
 //!    iterative refinement; a relative residual above [`SOLVE_RESIDUAL_LIMIT`] is an error (K
 //!    singular: constraints dependent on the active set or second-order conditions failing).
 //! 3. *Per parameter* p, the implicit function theorem on `r = (∇_F L, g_A − b_A) = 0`:
-//!    `K (dx_F, dλ_A) = −(∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the NLP's
-//!    parameter derivatives from [`Transcription::parameter_derivative`]. One solve per
-//!    parameter gives the whole trajectory's change dx*/dp; each outcome's total derivative is
-//!    `dm/dp = ∂m/∂p + ∇ₓm · dx*/dp` (one back-substitution per parameter serves every outcome;
-//!    with more parameters than outcomes the adjoint `K μ = ∇m` would need fewer solves, which
-//!    no parameter set here comes close to needing — the factorisation dominates).
+//!    `K (dx_F, dλ_A) = −r_p`, `r_p = (∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the
+//!    NLP's parameter derivatives from [`Transcription::parameter_derivatives`]; each outcome's
+//!    total derivative is `dm/dp = ∂m/∂p + ∇ₓm · dx*/dp`. Without weakly active bounds this is
+//!    computed in adjoint form, one solve per outcome: `K μ = (∇_F m, 0)`,
+//!    `dm/dp = ∂m/∂p − μᵀ r_p`; with them, one forward solve per parameter, since the
+//!    one-sidedness checks (step 5) need dx*/dp.
 //! 4. *Envelope check*: the criterion's value has `dJ*/dp = ∂f/∂p + λ_Aᵀ (∂g_A/∂p − ∂b_A/∂p)`
 //!    without any solve; both are reported and must agree ([`Analysis::envelope`]).
 //! 5. *One-sidedness*: for each weakly active bound the quantity that is ≈ 0 (the multiplier if
