@@ -236,12 +236,17 @@ fn tracking_and_activation_nlp_parameter_derivatives_match_central_differences()
     check("ACT", &params);
 }
 
-/// The stress criterion, whose term depends on the tendon slack lengths.
+/// The stress criterion, whose term depends on the tendon slack and optimal fibre lengths.
 #[test]
 fn stress_nlp_parameter_derivatives_match_central_differences() {
     let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
     let params: Vec<ModelParameter> = (0..model.muscles.len())
-        .map(ModelParameter::TendonSlackLength)
+        .flat_map(|m| {
+            [
+                ModelParameter::TendonSlackLength(m),
+                ModelParameter::OptimalLength(m),
+            ]
+        })
         .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
         .collect();
     check("STRESS", &params);

@@ -154,13 +154,13 @@ fn bad_input_is_refused_with_named_errors() {
         "sensitivity",
         sol.to_str().unwrap(),
         "--params",
-        "GMAX.optimal_length",
+        "GMAX.moment_arm",
         "--out",
         dir.join("c").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("GMAX.optimal_length") && stderr(&o).contains("crank_length"),
+        stderr(&o).contains("GMAX.moment_arm") && stderr(&o).contains("crank_length"),
         "{}",
         stderr(&o)
     );
@@ -205,7 +205,7 @@ fn bad_input_is_refused_with_named_errors() {
     );
     // Every parameter of the model appears in the CSV with every outcome.
     let csv = std::fs::read_to_string(out.join("sensitivities.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 41 * 4);
+    assert_eq!(csv.lines().count(), 1 + 50 * 4);
     // Not overwritten without --force.
     let o = pedalopt([
         "sensitivity",

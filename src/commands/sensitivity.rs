@@ -488,7 +488,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "nonzeros": analysis.kkt_nonzeros,
             "stationarity_residual": analysis.stationarity_residual,
             "factorisation": analysis.factorisation.name(),
-            "solves": if analysis.adjoint { "adjoint (one per outcome)" } else { "forward (one per parameter)" },
+            "solves": if analysis.adjoint { "adjoint (one per outcome and per weakly active bound)" } else { "forward (one per parameter)" },
             "pinned_rows": analysis.pinned_rows,
             "envelope_consistency": consistency,
             "consistent": consistent,

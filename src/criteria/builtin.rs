@@ -342,17 +342,24 @@ impl Criterion for Stress {
         }
     }
     /// F/F_max = f_SE(l̃, L_MTU) does not depend on F_max; of the parameters here only a
-    /// tendon slack length L_s moves it: with s = F/F_max and k = e s^(e−1)/F_max,
-    /// ∂g/∂L_s = k F_q and ∂(k ∂F/∂z)/∂L_s = e(e−1) s^(e−2) F_q/F_max² ∂F/∂z + k ∂²F/∂z∂L_s
-    /// ([`crate::muscle::contraction::slack_length_derivatives`]), for that muscle's two legs.
+    /// tendon slack length or an optimal fibre length q moves it: with s = F/F_max and
+    /// k = e s^(e−1)/F_max, ∂g/∂q = k F_q and
+    /// ∂(k ∂F/∂z)/∂q = e(e−1) s^(e−2) F_q/F_max² ∂F/∂z + k ∂²F/∂z∂q
+    /// ([`crate::muscle::contraction::tendon_parameter_derivatives`]), for that muscle's legs.
     fn parameter_derivative(
         &self,
         p: &PointState,
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        let ModelParameter::TendonSlackLength(muscle) = param else {
-            return independent(grad);
+        let (muscle, which) = match param {
+            ModelParameter::TendonSlackLength(m) => {
+                (m, crate::muscle::contraction::TendonLength::Slack)
+            }
+            ModelParameter::OptimalLength(m) => {
+                (m, crate::muscle::contraction::TendonLength::OptimalFibre)
+            }
+            _ => return independent(grad),
         };
         grad.iter_mut().for_each(|d| *d = 0.0);
         let n = p.system.n_muscles();
@@ -368,8 +375,9 @@ impl Criterion for Stress {
             }
             let ev = &p.muscles[id];
             let path = &p.paths[id / n][id % n];
-            let d = crate::muscle::contraction::slack_length_derivatives(
+            let d = crate::muscle::contraction::tendon_parameter_derivatives(
                 mp,
+                which,
                 p.fibre_length(id),
                 path.length,
             );
@@ -478,35 +486,37 @@ impl Criterion for Metabolic {
             }
         }
     }
-    /// F_max: each muscle's Ė is homogeneous of degree 1 in its F_max (heat rates in W/kg
-    /// times the mass ∝ F_max, work −F_CE v_CE with F_CE ∝ F_max), so ∂Ė_m/∂F_max = Ė_m/F_max
-    /// and the same for its gradient; both legs' muscle m share the parameter. No other
-    /// parameter enters (the integrand is a rate [W], with no 1/T).
+    /// F_max and L_opt: each muscle's Ė is homogeneous of degree 1 in its F_max (heat rates
+    /// in W/kg times the mass ∝ F_max L_opt, work −F_CE v_CE with F_CE ∝ F_max) and in its
+    /// L_opt (the mass, and v_CE = ṽ L_opt at fixed normalised ṽ), so ∂Ė_m/∂q = Ė_m/q and the
+    /// same for its gradient; both legs' muscle m share the parameter. No other parameter
+    /// enters (the integrand is a rate [W], with no 1/T; the tendon does not enter Ė).
     fn parameter_derivative(
         &self,
         p: &PointState,
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        let ModelParameter::MaxForce(m) = param else {
-            return independent(grad);
+        let (m, q) = match param {
+            ModelParameter::MaxForce(m) => (m, p.system.model.muscles[m].max_force),
+            ModelParameter::OptimalLength(m) => (m, p.system.model.muscles[m].optimal_length),
+            _ => return independent(grad),
         };
         let n = p.system.n_muscles();
-        let fmax = p.system.model.muscles[m].max_force;
         let mut full = vec![0.0; grad.len()];
         let mut g = 0.0;
         for id in [m, m + n] {
             let mp = &p.system.model.muscles[m];
             let input = energetics_input(p, id);
             let (rate, _) = energetics::smoothed(mp, &p.system.model.energetics, &input);
-            g += rate.total / fmax;
+            g += rate.total / q;
         }
         // The gradient entries of muscle id are grad[4 id .. 4 id + 4] (`dependencies`).
         self.integrand(p, &mut full);
         grad.iter_mut().for_each(|d| *d = 0.0);
         for id in [m, m + n] {
             for k in 0..4 {
-                grad[4 * id + k] = full[4 * id + k] / fmax;
+                grad[4 * id + k] = full[4 * id + k] / q;
             }
         }
         Some(g)
@@ -689,15 +699,18 @@ impl Criterion for ForceRate {
         }
     }
     /// Ḟ/F_max does not depend on F_max, time constants, the frame or the task; its
-    /// derivative with respect to a tendon slack length is not provided (`None`:
-    /// `pedalopt sensitivity` refuses L_s for a criterion with this term).
+    /// derivatives with respect to a tendon slack length or an optimal fibre length are not
+    /// provided (`None`: `pedalopt sensitivity` refuses them for a criterion with this term).
     fn parameter_derivative(
         &self,
         _p: &PointState,
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        if matches!(param, ModelParameter::TendonSlackLength(_)) {
+        if matches!(
+            param,
+            ModelParameter::TendonSlackLength(_) | ModelParameter::OptimalLength(_)
+        ) {
             return None;
         }
         independent(grad)

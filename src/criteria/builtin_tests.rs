@@ -196,8 +196,11 @@ fn parameter_derivatives_match_central_differences() {
                 let ps = crate::point::point_state(&sys, &layout, x);
                 let mut dgrad = vec![f64::NAN; deps.len()];
                 // The one derivative not provided (documented on ForceRate).
-                let refused =
-                    kind == "force_rate" && matches!(param, ModelParameter::TendonSlackLength(_));
+                let refused = kind == "force_rate"
+                    && matches!(
+                        param,
+                        ModelParameter::TendonSlackLength(_) | ModelParameter::OptimalLength(_)
+                    );
                 let Some(dg) = term.parameter_derivative(&ps, param, &mut dgrad) else {
                     assert!(refused, "{kind}: no derivative for {param:?}");
                     continue;

@@ -13,6 +13,7 @@
 //! | `<MUSCLE>.activation_time` | activation time constant T_act (both legs) | s |
 //! | `<MUSCLE>.deactivation_time` | deactivation time constant T_deact (both legs) | s |
 //! | `<MUSCLE>.tendon_slack_length` | tendon slack length L_s (both legs) | m |
+//! | `<MUSCLE>.optimal_length` | optimal fibre length L_opt (both legs); mass and volume ∝ L_opt | m |
 //! | `crank_length` | crank length | m |
 //! | `hip_to_crank_distance` | distance d from the crank axis to the hip; hip = d (−cos α, sin α) | m |
 //! | `seat_tube_angle` | seat-tube angle α above horizontal | deg |
@@ -26,8 +27,8 @@
 //! changes k by `k' = k (P'/P) (c/c')^e`, so the task stays "P watts at c rpm"; with k held
 //! fixed a 1 % change of cadence would move the load's power by 3 %, out of the ±1 % band.
 //!
-//! Not (yet) available: a muscle's L_opt, path-polynomial moment-arm scales and segment
-//! lengths; naming one is an [`UnknownParameter`] error that lists what is.
+//! Not (yet) available: path-polynomial moment-arm scales and segment lengths; naming one is
+//! an [`UnknownParameter`] error that lists what is.
 
 use super::Model;
 
@@ -42,6 +43,8 @@ pub enum ModelParameter {
     DeactivationTime(usize),
     /// Tendon slack length of muscle `m` [m].
     TendonSlackLength(usize),
+    /// Optimal fibre length of muscle `m` [m].
+    OptimalLength(usize),
     CrankLength,
     HipToCrankDistance,
     SeatTubeAngle,
@@ -66,11 +69,12 @@ pub struct InvalidParameterValue {
     pub reason: String,
 }
 
-const MUSCLE_FIELDS: [&str; 4] = [
+const MUSCLE_FIELDS: [&str; 5] = [
     "max_force",
     "activation_time",
     "deactivation_time",
     "tendon_slack_length",
+    "optimal_length",
 ];
 const GLOBAL: [(&str, ModelParameter); 5] = [
     ("crank_length", ModelParameter::CrankLength),
@@ -81,8 +85,8 @@ const GLOBAL: [(&str, ModelParameter); 5] = [
 ];
 
 impl ModelParameter {
-    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, L_s, then the frame and
-    /// task.
+    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, L_s, L_opt, then the
+    /// frame and task.
     pub fn all(model: &Model) -> Vec<ModelParameter> {
         let mut out = Vec::new();
         for m in 0..model.muscles.len() {
@@ -94,6 +98,9 @@ impl ModelParameter {
         }
         for m in 0..model.muscles.len() {
             out.push(ModelParameter::TendonSlackLength(m));
+        }
+        for m in 0..model.muscles.len() {
+            out.push(ModelParameter::OptimalLength(m));
         }
         out.extend(GLOBAL.iter().map(|(_, p)| *p));
         out
@@ -129,6 +136,7 @@ impl ModelParameter {
             "activation_time" => Ok(ModelParameter::ActivationTime(m)),
             "deactivation_time" => Ok(ModelParameter::DeactivationTime(m)),
             "tendon_slack_length" => Ok(ModelParameter::TendonSlackLength(m)),
+            "optimal_length" => Ok(ModelParameter::OptimalLength(m)),
             _ => Err(unknown()),
         }
     }
@@ -141,6 +149,7 @@ impl ModelParameter {
             ModelParameter::ActivationTime(m) => format!("{}.activation_time", muscle(m)),
             ModelParameter::DeactivationTime(m) => format!("{}.deactivation_time", muscle(m)),
             ModelParameter::TendonSlackLength(m) => format!("{}.tendon_slack_length", muscle(m)),
+            ModelParameter::OptimalLength(m) => format!("{}.optimal_length", muscle(m)),
             p => GLOBAL
                 .iter()
                 .find(|(_, q)| *q == p)
@@ -155,7 +164,8 @@ impl ModelParameter {
             ModelParameter::ActivationTime(_) | ModelParameter::DeactivationTime(_) => "s",
             ModelParameter::CrankLength
             | ModelParameter::HipToCrankDistance
-            | ModelParameter::TendonSlackLength(_) => "m",
+            | ModelParameter::TendonSlackLength(_)
+            | ModelParameter::OptimalLength(_) => "m",
             ModelParameter::SeatTubeAngle => "deg",
             ModelParameter::Cadence => "rpm",
             ModelParameter::PowerTarget => "W",
@@ -169,6 +179,7 @@ impl ModelParameter {
             ModelParameter::ActivationTime(m) => model.muscles[m].activation_time,
             ModelParameter::DeactivationTime(m) => model.muscles[m].deactivation_time,
             ModelParameter::TendonSlackLength(m) => model.muscles[m].tendon_slack_length,
+            ModelParameter::OptimalLength(m) => model.muscles[m].optimal_length,
             ModelParameter::CrankLength => model.crank_length,
             ModelParameter::HipToCrankDistance => hip_polar(model).0,
             ModelParameter::SeatTubeAngle => hip_polar(model).1.to_degrees(),
@@ -219,6 +230,19 @@ impl ModelParameter {
                     ));
                 }
                 out.muscles[m].tendon_slack_length = value;
+            }
+            ModelParameter::OptimalLength(m) => {
+                if !positive {
+                    return Err(invalid(
+                        "the optimal fibre length must be positive and finite",
+                    ));
+                }
+                let mp = &mut out.muscles[m];
+                // Mass and volume are F_max L_opt / σ (· ρ): they scale with L_opt.
+                let ratio = value / mp.optimal_length;
+                mp.optimal_length = value;
+                mp.mass *= ratio;
+                mp.volume *= ratio;
             }
             ModelParameter::CrankLength => {
                 if !positive {
@@ -309,9 +333,9 @@ mod tests {
         for p in ModelParameter::all(&m) {
             assert_eq!(ModelParameter::parse(&p.name(&m), &m), Ok(p));
         }
-        let e = ModelParameter::parse("GMAX.optimal_length", &m).unwrap_err();
+        let e = ModelParameter::parse("GMAX.moment_arm", &m).unwrap_err();
         assert!(e.to_string().contains("tendon_slack_length"), "{e}");
-        assert!(e.to_string().contains("GMAX.optimal_length"), "{e}");
+        assert!(e.to_string().contains("GMAX.moment_arm"), "{e}");
         assert!(e.to_string().contains("crank_length"), "{e}");
         assert!(ModelParameter::parse("NOPE.max_force", &m).is_err());
         assert!(ModelParameter::parse("seat", &m).is_err());

@@ -580,42 +580,59 @@ pub fn parameter_sensitivities(
     }
 }
 
-/// Derivatives with respect to the tendon slack length L_s of [`evaluate`]'s residual and
-/// tendon force and of their partial derivatives with respect to (l̃, L_MTU), at fixed
+/// A length parameter of the tendon's extension (see [`tendon_parameter_derivatives`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TendonLength {
+    /// L_s, the tendon slack length.
+    Slack,
+    /// L_opt, the optimal fibre length (it sets the fibre's share L_opt ρ of L_MTU).
+    OptimalFibre,
+}
+
+/// Derivatives with respect to a length parameter q (L_s or L_opt) of [`evaluate`]'s residual
+/// and tendon force and of their partial derivatives with respect to (l̃, L_MTU), at fixed
 /// (a, l̃, ṽ, L_MTU) — what the post-optimal sensitivities need (`crate::ocp` parameter
 /// derivatives).
 ///
-/// Only the tendon's normalised extension x depends on L_s (module docs), with
-/// `x_q = ∂x/∂L_s = −L_SE/(ε_SE L_s²)`, `x_l̃ = −L_opt ρ'/(ε_SE L_s)`, `x_L = 1/(ε_SE L_s)` and
-/// `∂x_l̃/∂L_s = −x_l̃/L_s`, `∂x_L/∂L_s = −x_L/L_s`, so with f = f_SE(x):
-/// `∂r/∂L_s = f' x_q`, `∂(∂r/∂z)/∂L_s = f'' x_q x_z − f' x_z / L_s` for z ∈ {l̃, L_MTU}, and
-/// the tendon force the same times F_max.
+/// Only the tendon's normalised extension x = (L_MTU − L_opt ρ − L_s)/(ε_SE L_s) depends on
+/// them (module docs; the fibre curves are in l̃ and ṽ, normalised by L_opt), with
+/// `x_l̃ = −L_opt ρ'/(ε_SE L_s)`, `x_L = 1/(ε_SE L_s)` and
+/// - L_s: `x_q = −L_SE/(ε_SE L_s²)`, `∂x_l̃/∂q = −x_l̃/L_s`, `∂x_L/∂q = −x_L/L_s`;
+/// - L_opt: `x_q = −ρ/(ε_SE L_s)`, `∂x_l̃/∂q = −ρ'/(ε_SE L_s)`, `∂x_L/∂q = 0`;
+///
+/// so with f = f_SE(x): `∂r/∂q = f' x_q`, `∂(∂r/∂z)/∂q = f'' x_q x_z + f' ∂x_z/∂q` for
+/// z ∈ {l̃, L_MTU}, and the tendon force the same times F_max.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SlackLengthDerivatives {
-    /// ∂residual/∂L_s [1/m].
+pub struct TendonParameterDerivatives {
+    /// ∂residual/∂q [1/m].
     pub residual: f64,
-    /// ∂/∂L_s of ∂residual/∂(l̃, L_MTU).
+    /// ∂/∂q of ∂residual/∂(l̃, L_MTU).
     pub d_residual: [f64; 2],
-    /// ∂F_SE/∂L_s [N/m].
+    /// ∂F_SE/∂q [N/m].
     pub tendon_force: f64,
-    /// ∂/∂L_s of ∂F_SE/∂(l̃, L_MTU).
+    /// ∂/∂q of ∂F_SE/∂(l̃, L_MTU).
     pub d_tendon_force: [f64; 2],
 }
 
-/// [`SlackLengthDerivatives`] of muscle `m` at (l̃, L_MTU).
-pub fn slack_length_derivatives(
+/// [`TendonParameterDerivatives`] of muscle `m` at (l̃, L_MTU) for the length `q`.
+pub fn tendon_parameter_derivatives(
     m: &MuscleParams,
+    q: TendonLength,
     l_norm: f64,
     mtu_length: f64,
-) -> SlackLengthDerivatives {
+) -> TendonParameterDerivatives {
     let tendon = TendonAt::new(m, l_norm, mtu_length);
     let ls = m.tendon_slack_length;
     let ext = tendon.extension_at_fmax;
+    let (rho, drho) = (tendon.projection.rho, tendon.projection.d_rho);
     let (_, f1, f2) = QuadraticElastic::eval2(tendon.extension);
-    let x_q = -tendon.length / (ext * ls);
-    let x_z = [-m.optimal_length * tendon.projection.d_rho / ext, 1.0 / ext];
-    let d = x_z.map(|xz| f2 * x_q * xz - f1 * xz / ls);
-    SlackLengthDerivatives {
+    let x_z = [-m.optimal_length * drho / ext, 1.0 / ext];
+    let (x_q, dx_z) = match q {
+        TendonLength::Slack => (-tendon.length / (ext * ls), x_z.map(|v| -v / ls)),
+        TendonLength::OptimalFibre => (-rho / ext, [-drho / ext, 0.0]),
+    };
+    let d = [0, 1].map(|k| f2 * x_q * x_z[k] + f1 * dx_z[k]);
+    TendonParameterDerivatives {
         residual: f1 * x_q,
         d_residual: d,
         tendon_force: m.max_force * f1 * x_q,
@@ -682,7 +699,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn slack_length_derivatives_match_central_differences() {
+    fn tendon_parameter_derivatives_match_central_differences() {
         let base =
             crate::model::Model::load(&crate::paths::crate_root().join("models/standard.toml"))
                 .unwrap();
@@ -692,37 +709,43 @@ mod tests {
             let rho = FibreProjection::at(mp, l_norm).rho;
             let mtu =
                 mp.optimal_length * rho + mp.tendon_slack_length * (1.0 + 0.6 * mp.tendon_strain);
-            let d = slack_length_derivatives(mp, l_norm, mtu);
-            let h = 1e-7 * mp.tendon_slack_length;
-            let at = |ls: f64| {
-                let mut q = mp.clone();
-                q.tendon_slack_length = ls;
-                evaluate(&q, 0.4, l_norm, 0.3, mtu)
-            };
-            let (p, m) = (
-                at(mp.tendon_slack_length + h),
-                at(mp.tendon_slack_length - h),
-            );
-            let fd = |a: f64, b: f64| (a - b) / (2.0 * h);
-            let pairs = [
-                (d.residual, fd(p.residual, m.residual)),
-                (d.d_residual[0], fd(p.d_residual[1], m.d_residual[1])),
-                (d.d_residual[1], fd(p.d_residual[3], m.d_residual[3])),
-                (d.tendon_force, fd(p.tendon_force, m.tendon_force)),
-                (
-                    d.d_tendon_force[0],
-                    fd(p.d_tendon_force[0], m.d_tendon_force[0]),
-                ),
-                (
-                    d.d_tendon_force[1],
-                    fd(p.d_tendon_force[1], m.d_tendon_force[1]),
-                ),
-            ];
-            for (i, (a, f)) in pairs.iter().enumerate() {
-                assert!(
-                    (a - f).abs() <= 1e-6 * (1.0 + f.abs()),
-                    "muscle {k} entry {i}: {a} vs {f}"
-                );
+            for which in [TendonLength::Slack, TendonLength::OptimalFibre] {
+                let d = tendon_parameter_derivatives(mp, which, l_norm, mtu);
+                let v0 = match which {
+                    TendonLength::Slack => mp.tendon_slack_length,
+                    TendonLength::OptimalFibre => mp.optimal_length,
+                };
+                let h = 1e-7 * v0;
+                let at = |v: f64| {
+                    let mut q = mp.clone();
+                    match which {
+                        TendonLength::Slack => q.tendon_slack_length = v,
+                        TendonLength::OptimalFibre => q.optimal_length = v,
+                    }
+                    evaluate(&q, 0.4, l_norm, 0.3, mtu)
+                };
+                let (p, m) = (at(v0 + h), at(v0 - h));
+                let fd = |a: f64, b: f64| (a - b) / (2.0 * h);
+                let pairs = [
+                    (d.residual, fd(p.residual, m.residual)),
+                    (d.d_residual[0], fd(p.d_residual[1], m.d_residual[1])),
+                    (d.d_residual[1], fd(p.d_residual[3], m.d_residual[3])),
+                    (d.tendon_force, fd(p.tendon_force, m.tendon_force)),
+                    (
+                        d.d_tendon_force[0],
+                        fd(p.d_tendon_force[0], m.d_tendon_force[0]),
+                    ),
+                    (
+                        d.d_tendon_force[1],
+                        fd(p.d_tendon_force[1], m.d_tendon_force[1]),
+                    ),
+                ];
+                for (i, (a, f)) in pairs.iter().enumerate() {
+                    assert!(
+                        (a - f).abs() <= 1e-6 * (1.0 + f.abs()),
+                        "muscle {k} {which:?} entry {i}: {a} vs {f}"
+                    );
+                }
             }
         }
     }

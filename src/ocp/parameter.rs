@@ -8,9 +8,10 @@
 //!   normalised by F_max and does not change; the criteria's terms say their own.
 //! - `<MUSCLE>.activation_time`, `.deactivation_time`: the activation rate
 //!   ([`crate::muscle::activation::activation_rate_time_derivatives`]).
-//! - `<MUSCLE>.tendon_slack_length`: the force equilibrium (rows 25…) and the joint-moment
-//!   rows through the tendon's extension
-//!   ([`crate::muscle::contraction::slack_length_derivatives`]), both legs.
+//! - `<MUSCLE>.tendon_slack_length`, `.optimal_length`: the force equilibrium (rows 25…) and
+//!   the joint-moment rows through the tendon's extension
+//!   ([`crate::muscle::contraction::tendon_parameter_derivatives`]), both legs; the fibre
+//!   state l̃, ṽ is normalised by L_opt, so nothing else in the DAE moves.
 //! - `crank_length` r: the pedal `P = σ r (sin θ, cos θ)` and its θ-derivatives are linear in
 //!   r, so the loop-closure rows' pedal parts and the crank row's `Σ P'·λ` change by
 //!   (part)/r.
@@ -25,7 +26,7 @@
 use super::{PedalingDae, rows};
 use crate::model::ModelParameter;
 use crate::muscle::activation::activation_rate_time_derivatives;
-use crate::muscle::contraction::slack_length_derivatives;
+use crate::muscle::contraction::{TendonLength, tendon_parameter_derivatives};
 use crate::point::PointState;
 use crate::skeleton::kinematics::pedal;
 use crate::skeleton::{JOINT_MAP, Leg};
@@ -133,14 +134,24 @@ impl PedalingDae {
                         .push((6 + id, l.activation + id, d[2][t]));
                 }
             }
-            ModelParameter::TendonSlackLength(m) => {
+            ModelParameter::TendonSlackLength(m) | ModelParameter::OptimalLength(m) => {
                 let mp = &model.muscles[m];
+                let which = if matches!(p, ModelParameter::TendonSlackLength(_)) {
+                    TendonLength::Slack
+                } else {
+                    TendonLength::OptimalFibre
+                };
                 for leg in Leg::BOTH {
                     let li = leg as usize;
                     let i0 = leg.first_coordinate();
                     let id = sys.muscle_id(leg, m);
                     let path = &ps.paths[li][m];
-                    let d = slack_length_derivatives(mp, x[l.fibre_length + id], path.length);
+                    let d = tendon_parameter_derivatives(
+                        mp,
+                        which,
+                        x[l.fibre_length + id],
+                        path.length,
+                    );
                     // Force equilibrium.
                     let r = rows::MUSCLE + id;
                     out.path.push((r, d.residual));

@@ -27,10 +27,12 @@
 //! 3. *Per parameter* p, the implicit function theorem on `r = (∇_F L, g_A − b_A) = 0`:
 //!    `K (dx_F, dλ_A) = −r_p`, `r_p = (∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the
 //!    NLP's parameter derivatives from [`Transcription::parameter_derivatives`]; each outcome's
-//!    total derivative is `dm/dp = ∂m/∂p + ∇ₓm · dx*/dp`. Without weakly active bounds this is
-//!    computed in adjoint form, one solve per outcome: `K μ = (∇_F m, 0)`,
-//!    `dm/dp = ∂m/∂p − μᵀ r_p`; with them, one forward solve per parameter, since the
-//!    one-sidedness checks (step 5) need dx*/dp.
+//!    total derivative is `dm/dp = ∂m/∂p + ∇ₓm · dx*/dp`. It is computed in adjoint form,
+//!    one solve per outcome, `K μ = (∇_F m, 0)`, `dm/dp = ∂m/∂p − μᵀ r_p`, and one per weakly
+//!    active bound for the rates of step 5 (each a linear functional φᵀ(dx_F, dλ_A) plus a
+//!    partial), when that is fewer columns than the parameters; otherwise one forward solve
+//!    per parameter. Both give the same numbers (ACT10 N = 50, 50 parameters: largest
+//!    relative difference 1e-8, identical validity flags; measured 2026-12-23).
 //! 4. *Envelope check*: the criterion's value has `dJ*/dp = ∂f/∂p + λ_Aᵀ (∂g_A/∂p − ∂b_A/∂p)`
 //!    without any solve; both are reported and must agree ([`Analysis::envelope`]).
 //! 5. *One-sidedness*: for each weakly active bound the quantity that is ≈ 0 (the multiplier if
@@ -209,7 +211,7 @@ pub struct Analysis {
     pub kkt_order: usize,
     pub kkt_nonzeros: usize,
     pub factorisation: Factorisation,
-    /// Adjoint solves (one per outcome; no weakly active bound) or forward (one per parameter).
+    /// Adjoint solves (one per outcome and weakly active bound) or forward (one per parameter).
     pub adjoint: bool,
     pub stationarity_residual: f64,
     /// Largest relative residual of the KKT solves after refinement.
@@ -696,14 +698,68 @@ fn analyse_with(
         }
         Ok((z, res))
     };
-    // Adjoint (one column per outcome) when no bound is weakly active, forward (one column
-    // per parameter, giving dx*/dp for the one-sidedness checks) otherwise.
-    let adjoint = active.degenerate.is_empty();
+    // The weakly active bounds' ≈ 0 quantities q (scaled multiplier if held, scaled slack if
+    // free) change at the rate dq/dp = c_p + φᵀ (dx_F, dλ_A) (step 5): φ sparse over K's
+    // rows, c_p from the parameter derivatives (below, per parameter).
+    let nv = t.n_vars;
+    let phis: Vec<Vec<(usize, f64)>> = active
+        .degenerate
+        .iter()
+        .map(|dg| {
+            let mut phi = Vec::new();
+            match (dg.target, dg.held_active) {
+                (Target::Variable { j, upper }, true) => {
+                    // z = ±(∇ₓL)_j: H row j over F, J column j over A.
+                    let w = t.dae.variable_scale(j % nv) * if upper { -1.0 } else { 1.0 };
+                    for (&(r, c), &h) in hs.iter().zip(&hv) {
+                        if r == j && col_of[c] != usize::MAX {
+                            phi.push((col_of[c], w * h));
+                        }
+                        if c == j && r != c && col_of[r] != usize::MAX {
+                            phi.push((col_of[r], w * h));
+                        }
+                    }
+                    for &((r, c), v) in &jac {
+                        if c == j && row_of[r] != usize::MAX {
+                            phi.push((row_of[r], w * v));
+                        }
+                    }
+                }
+                (Target::Variable { j, upper }, false) => {
+                    let sgn = if upper { -1.0 } else { 1.0 };
+                    phi.push((col_of[j], sgn / t.dae.variable_scale(j % nv)));
+                }
+                (Target::Row { r, upper }, true) => {
+                    if row_of[r] != usize::MAX {
+                        let sgn = if upper { 1.0 } else { -1.0 };
+                        phi.push((row_of[r], sgn / t.constraint_scale(r)));
+                    }
+                }
+                (Target::Row { r, upper }, false) => {
+                    let w = t.constraint_scale(r) * if upper { -1.0 } else { 1.0 };
+                    for &((rr, c), v) in &jac {
+                        if rr == r && col_of[c] != usize::MAX {
+                            phi.push((col_of[c], w * v));
+                        }
+                    }
+                }
+            }
+            phi
+        })
+        .collect();
+    // Adjoint solves (one column per outcome and per weakly active bound) when they are fewer
+    // than the parameters, forward solves (one column per parameter) otherwise.
+    let adjoint = outcomes.len() + phis.len() < parameters.len();
     let (sol, adjoint_sol, solve_residual) = if adjoint {
-        let mut g = faer::Mat::<f64>::zeros(order, outcomes.len());
+        let mut g = faer::Mat::<f64>::zeros(order, outcomes.len() + phis.len());
         for (i, grad) in grads.iter().enumerate() {
             for (kk, &j) in free.iter().enumerate() {
                 g[(kk, i)] = grad[j];
+            }
+        }
+        for (i, phi) in phis.iter().enumerate() {
+            for &(q, v) in phi {
+                g[(q, outcomes.len() + i)] += v;
             }
         }
         let (mu, res) = solve_scaled(g)?;
@@ -713,29 +769,25 @@ fn analyse_with(
         (Some(z), None, res)
     };
     let factorisation = k.factorisation();
-    // Products with H (symmetric, lower stored) for the one-sidedness checks.
-    let h_times = |v: &[f64]| {
-        let mut out = vec![0.0; n];
-        for (&(r, c), &h) in hs.iter().zip(&hv) {
-            out[r] += h * v[c];
-            if r != c {
-                out[c] += h * v[r];
-            }
+    // φ_iᵀ (dx_F, dλ_A) for parameter column `col`: from the forward solution, or −ψ_iᵀ r_p
+    // with K ψ_i = φ_i (K is symmetric).
+    let phi_dot = |i: usize, col: usize| -> f64 {
+        match (&sol, &adjoint_sol) {
+            (Some(z), _) => phis[i].iter().map(|&(q, v)| v * z[(q, col)]).sum(),
+            (None, Some(mu)) => -(0..order)
+                .map(|q| mu[(q, outcomes.len() + i)] * r_p[(q, col)])
+                .sum::<f64>(),
+            (None, None) => unreachable!("one of the two solves ran"),
         }
-        out
     };
     let mut parameters_out = Vec::new();
     let mut envelope = Vec::new();
     for (col, &p) in parameters.iter().enumerate() {
         let (d, dgrad_l, dres) = (&derivs[col], &dgrad_ls[col], &dress[col]);
         let mut dx = vec![0.0; n];
-        let mut dlambda = vec![0.0; m];
         if let Some(sol) = &sol {
             for (kk, &j) in free.iter().enumerate() {
                 dx[j] = sol[(kk, col)];
-            }
-            for (a, &r) in rows.iter().enumerate() {
-                dlambda[r] = sol[(nf + a, col)];
             }
         }
         let mut derivatives = Vec::new();
@@ -770,47 +822,29 @@ fn analyse_with(
         } else if active.degenerate.is_empty() {
             (Validity::Both, Vec::new())
         } else {
-            let hdx = h_times(&dx);
-            let mut jdx = vec![0.0; m];
-            let mut jt_dl = vec![0.0; n];
-            for &((r, c), v) in &jac {
-                jdx[r] += v * dx[c];
-                jt_dl[c] += v * dlambda[r];
-            }
             let (mut plus, mut minus) = (true, true);
             let mut limited = Vec::new();
             let pv = p.value(&t.dae.system.model).abs();
-            for dg in &active.degenerate {
+            for (i, dg) in active.degenerate.iter().enumerate() {
                 // Rate of the ≈ 0 quantity (in the same scaled units as its classification).
-                let rate = match (dg.target, dg.held_active) {
+                let constant = match (dg.target, dg.held_active) {
                     (Target::Variable { j, upper }, true) => {
-                        let dz = dgrad_l[j] + hdx[j] + jt_dl[j];
-                        let s = t.dae.variable_scale(j % t.n_vars);
-                        s * if upper { -dz } else { dz }
-                    }
-                    (Target::Variable { j, upper }, false) => {
-                        let s = t.dae.variable_scale(j % t.n_vars);
-                        if upper { -dx[j] / s } else { dx[j] / s }
-                    }
-                    (Target::Row { r, upper }, true) => {
-                        let c = t.constraint_scale(r);
-                        if upper {
-                            dlambda[r] / c
-                        } else {
-                            -dlambda[r] / c
-                        }
+                        let s = t.dae.variable_scale(j % nv);
+                        s * if upper { -dgrad_l[j] } else { dgrad_l[j] }
                     }
                     (Target::Row { r, upper }, false) => {
                         let c = t.constraint_scale(r);
-                        let dg_r = jdx[r] + d.constraints[r];
                         let (dlo, dup) = d
                             .bounds
                             .iter()
                             .filter(|b| b.0 == r)
                             .fold((0.0, 0.0), |acc, b| (acc.0 + b.1, acc.1 + b.2));
+                        let dg_r = d.constraints[r];
                         c * if upper { dup - dg_r } else { dg_r - dlo }
                     }
+                    _ => 0.0,
                 };
+                let rate = constant + phi_dot(i, col);
                 // Relative to a 1 % change of p, a rate below the classification's own
                 // resolution does not move the bound.
                 let moved = rate * 0.01 * pv;
