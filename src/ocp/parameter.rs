@@ -83,37 +83,18 @@ impl PedalingDae {
         let x = ps.x;
         match p {
             ModelParameter::MaxForce(m) => {
+                // F_SE = F_max f̃_SE: its derivative is F_SE / F_max, and so are its partials.
                 let fmax = model.muscles[m].max_force;
                 for leg in Leg::BOTH {
-                    let li = leg as usize;
-                    let i0 = leg.first_coordinate();
-                    let id = sys.muscle_id(leg, m);
-                    let path = &ps.paths[li][m];
-                    let ev = &ps.muscles[id];
-                    for j in 0..3 {
-                        if !self.joint_muscles[j].contains(&m) {
-                            continue;
-                        }
-                        let r = rows::TORQUE + 3 * li + j;
-                        out.path
-                            .push((r, -path.moment_arm[j] * ev.tendon_force / fmax));
-                        for k in 0..3 {
-                            let dl = crate::point::length_psi_derivative(path, k);
-                            let d = -(path.moment_arm_derivative[j]
-                                * JOINT_MAP[j][k]
-                                * ev.tendon_force
-                                + path.moment_arm[j] * ev.d_tendon_force[1] * dl)
-                                / fmax;
-                            if d != 0.0 {
-                                out.path_jacobian.push((r, l.q + i0 + k, d));
-                            }
-                        }
-                        out.path_jacobian.push((
-                            r,
-                            l.fibre_length + id,
-                            -path.moment_arm[j] * ev.d_tendon_force[0] / fmax,
-                        ));
-                    }
+                    let ev = &ps.muscles[sys.muscle_id(leg, m)];
+                    self.push_joint_moment_derivative(
+                        ps,
+                        leg,
+                        m,
+                        ev.tendon_force / fmax,
+                        ev.d_tendon_force.map(|v| v / fmax),
+                        out,
+                    );
                 }
             }
             ModelParameter::ActivationTime(m) | ModelParameter::DeactivationTime(m) => {
@@ -143,7 +124,6 @@ impl PedalingDae {
                 };
                 for leg in Leg::BOTH {
                     let li = leg as usize;
-                    let i0 = leg.first_coordinate();
                     let id = sys.muscle_id(leg, m);
                     let path = &ps.paths[li][m];
                     let d = tendon_parameter_derivatives(
@@ -164,28 +144,14 @@ impl PedalingDae {
                             d.d_residual[1] * crate::point::length_psi_derivative(path, k),
                         ));
                     }
-                    // Joint moments −r_j F_SE.
-                    for j in 0..3 {
-                        if !self.joint_muscles[j].contains(&m) {
-                            continue;
-                        }
-                        let r = rows::TORQUE + 3 * li + j;
-                        out.path.push((r, -path.moment_arm[j] * d.tendon_force));
-                        for k in 0..3 {
-                            let dl = crate::point::length_psi_derivative(path, k);
-                            let v =
-                                -(path.moment_arm_derivative[j] * JOINT_MAP[j][k] * d.tendon_force
-                                    + path.moment_arm[j] * d.d_tendon_force[1] * dl);
-                            if v != 0.0 {
-                                out.path_jacobian.push((r, l.q + i0 + k, v));
-                            }
-                        }
-                        out.path_jacobian.push((
-                            r,
-                            l.fibre_length + id,
-                            -path.moment_arm[j] * d.d_tendon_force[0],
-                        ));
-                    }
+                    self.push_joint_moment_derivative(
+                        ps,
+                        leg,
+                        m,
+                        d.tendon_force,
+                        d.d_tendon_force,
+                        out,
+                    );
                 }
             }
             ModelParameter::CrankLength => {
@@ -262,5 +228,42 @@ impl PedalingDae {
             }
         }
         Ok(())
+    }
+
+    /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg`, given ∂F_SE/∂p
+    /// (`d_force`) and ∂/∂p of F_SE's partials with respect to (l̃, L_MTU) (`d_partials`), with
+    /// the Jacobian entries of `fill_path_with`'s rows 19–24 (r_j′ B F + r_j ∂F/∂L ∂L/∂ψ over
+    /// ψ, r_j ∂F/∂l̃ over l̃) in terms of them.
+    fn push_joint_moment_derivative(
+        &self,
+        ps: &PointState,
+        leg: Leg,
+        m: usize,
+        d_force: f64,
+        d_partials: [f64; 2],
+        out: &mut PointParameterDerivative,
+    ) {
+        let l = &self.layout;
+        let li = leg as usize;
+        let i0 = leg.first_coordinate();
+        let id = self.system.muscle_id(leg, m);
+        let path = &ps.paths[li][m];
+        for j in 0..3 {
+            if !self.joint_muscles[j].contains(&m) {
+                continue;
+            }
+            let r = rows::TORQUE + 3 * li + j;
+            out.path.push((r, -path.moment_arm[j] * d_force));
+            for k in 0..3 {
+                let dl = crate::point::length_psi_derivative(path, k);
+                let v = -(path.moment_arm_derivative[j] * JOINT_MAP[j][k] * d_force
+                    + path.moment_arm[j] * d_partials[1] * dl);
+                if v != 0.0 {
+                    out.path_jacobian.push((r, l.q + i0 + k, v));
+                }
+            }
+            out.path_jacobian
+                .push((r, l.fibre_length + id, -path.moment_arm[j] * d_partials[0]));
+        }
     }
 }

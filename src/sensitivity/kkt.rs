@@ -213,19 +213,19 @@ impl Kkt {
 
     fn refined(&self, b: &Mat<f64>, limit: f64) -> (Mat<f64>, f64) {
         let mut x = self.raw_solve(b);
-        let mut res = relative_residual(b, &(b - &self.full * &x));
+        let mut r = b - &self.full * &x;
+        let mut res = relative_residual(b, &r);
         for _ in 0..MAX_REFINEMENTS {
             if res <= limit {
                 break;
             }
-            let r = b - &self.full * &x;
             let next = &x + self.raw_solve(&r);
-            let next_res = relative_residual(b, &(b - &self.full * &next));
+            let next_r = b - &self.full * &next;
+            let next_res = relative_residual(b, &next_r);
             if next_res.is_nan() || next_res >= res {
                 break;
             }
-            x = next;
-            res = next_res;
+            (x, r, res) = (next, next_r, next_res);
         }
         (x, res)
     }

@@ -171,6 +171,8 @@ impl<D: ParametricDae> Transcription<D> {
         let h = self.step();
         let dh = dep.duration / self.n_intervals as f64;
         let roles = &self.dae.structure().integrand_roles;
+        // Row of each integrand's mean constraint (used only for Mean roles).
+        let mean_rows: Vec<usize> = (0..roles.len()).map(|r| self.mean_row(r)).collect();
         let mut out = NlpParameterDerivative {
             objective: 0.0,
             gradient: vec![0.0; n],
@@ -178,7 +180,7 @@ impl<D: ParametricDae> Transcription<D> {
             bounds: dep
                 .mean_bounds
                 .iter()
-                .map(|&(r, lo, up)| (self.mean_row(r), lo, up))
+                .map(|&(r, lo, up)| (mean_rows[r], lo, up))
                 .collect(),
             jacobian: Vec::new(),
         };
@@ -194,7 +196,7 @@ impl<D: ParametricDae> Transcription<D> {
                 match roles[r] {
                     IntegrandRole::Objective { weight } => out.objective += weight * w * v,
                     IntegrandRole::Mean { .. } => {
-                        out.constraints[self.mean_row(r)] += w / self.duration * v
+                        out.constraints[mean_rows[r]] += w / self.duration * v
                     }
                 }
             }
@@ -205,7 +207,7 @@ impl<D: ParametricDae> Transcription<D> {
                     }
                     IntegrandRole::Mean { .. } => {
                         out.jacobian
-                            .push((self.mean_row(r), pt * nv + j, w / self.duration * v))
+                            .push((mean_rows[r], pt * nv + j, w / self.duration * v))
                     }
                 }
             }
