@@ -498,6 +498,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
                 + analysis.active.count_variables(crate::sensitivity::Activity::Upper),
             "active_inequality_rows": analysis.active.count_rows(crate::sensitivity::Activity::Lower)
                 + analysis.active.count_rows(crate::sensitivity::Activity::Upper),
+            "weakly_active_policy": analysis.active.policy.name(),
             "weakly_active": analysis.active.degenerate.iter().map(|d| serde_json::json!({
                 "bound": d.name, "scaled_slack": d.scaled_slack,
                 "scaled_multiplier": d.scaled_multiplier, "held_active": d.held_active,

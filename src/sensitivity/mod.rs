@@ -216,7 +216,9 @@ pub struct Analysis {
     pub stationarity_residual: f64,
     /// Largest relative residual of the KKT solves after refinement.
     pub solve_residual: f64,
-    /// Wall times [s]: assembly and factorisation, solves and outcomes.
+    /// Wall times [s]: the checks, evaluations at the optimum (Jacobian, Hessian, outcomes,
+    /// parameter derivatives), assembly and factorisation; then the solves and the per-parameter
+    /// results.
     pub factorisation_seconds: f64,
     pub solve_seconds: f64,
 }
@@ -344,6 +346,7 @@ pub fn stationarity(
     t: &mut Transcription<PedalingDae>,
     x: &[f64],
     mult: MultiplierSlices,
+    jac: &[JacobianEntry],
 ) -> Result<(f64, String), SensitivityError> {
     let n = t.n_x();
     let mut grad = vec![0.0; n];
@@ -356,7 +359,7 @@ pub fn stationarity(
     let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
     t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
     let mut res = grad.clone();
-    for ((r, c), v) in jacobian(t, x)? {
+    for &((r, c), v) in jac {
         res[c] += v * mult.g[r];
     }
     let nv = t.n_vars;
@@ -393,6 +396,78 @@ fn jacobian(
     Ok(s.into_iter().zip(v).collect())
 }
 
+/// Everything evaluated at the optimum that does not depend on the active set: computed once
+/// and shared by the active-set policies [`analyse`] tries.
+struct AtOptimum {
+    jac: Vec<JacobianEntry>,
+    /// Hessian of the Lagrangian: lower-triangle structure and values.
+    hs: Vec<(usize, usize)>,
+    hv: Vec<f64>,
+    /// Outcome values and dense gradients.
+    values: Vec<(Outcome, f64)>,
+    grads: Vec<Vec<f64>>,
+    /// The NLP's derivatives per parameter, the outcomes' partials [outcome][parameter] and
+    /// ∂(∇ₓL)/∂p per parameter.
+    derivs: Vec<crate::transcription::NlpParameterDerivative>,
+    partials: Vec<Vec<f64>>,
+    dgrad_ls: Vec<Vec<f64>>,
+}
+
+impl AtOptimum {
+    fn evaluate(
+        t: &mut Transcription<PedalingDae>,
+        x: &[f64],
+        mult: MultiplierSlices,
+        parameters: &[ModelParameter],
+        outcomes: &[Outcome],
+    ) -> Result<AtOptimum, SensitivityError> {
+        let jac = jacobian(t, x)?;
+        let hs = t.hessian_structure();
+        let mut hv = vec![0.0; hs.len()];
+        if !t.hessian_values(x, 1.0, mult.g, &mut hv) {
+            return Err(SensitivityError::Evaluation(
+                "the Hessian of the Lagrangian is not finite at the solution".into(),
+            ));
+        }
+        let mut values = Vec::new();
+        let mut grads = Vec::new();
+        for o in outcomes {
+            let (v, g) = o.evaluate(t, x).map_err(SensitivityError::Evaluation)?;
+            values.push((*o, v));
+            grads.push(g);
+        }
+        // All parameters at once (one point evaluation serves them all).
+        let derivs = t
+            .parameter_derivatives(x, true, parameters)
+            .map_err(SensitivityError::Evaluation)?;
+        let partials: Vec<Vec<f64>> = outcomes
+            .iter()
+            .map(|o| o.parameter_derivatives(t, x, parameters, &derivs))
+            .collect::<Result<_, _>>()
+            .map_err(SensitivityError::Evaluation)?;
+        let dgrad_ls = derivs
+            .iter()
+            .map(|d| {
+                let mut dgrad_l = d.gradient.clone();
+                for &(r, c, v) in &d.jacobian {
+                    dgrad_l[c] += mult.g[r] * v;
+                }
+                dgrad_l
+            })
+            .collect();
+        Ok(AtOptimum {
+            jac,
+            hs,
+            hv,
+            values,
+            grads,
+            derivs,
+            partials,
+            dgrad_ls,
+        })
+    }
+}
+
 /// The sensitivities of `outcomes` to `parameters` at the optimum (x, mult) of `t` (module
 /// docs). `t` must be the NLP the multipliers belong to.
 pub fn analyse(
@@ -421,7 +496,8 @@ pub fn analyse(
     if t.dae.structure().hessian_pattern.is_none() || !t.has_hessian() {
         return Err(SensitivityError::NoHessian);
     }
-    let (residual, at) = stationarity(t, x, mult)?;
+    let evaluated = AtOptimum::evaluate(t, x, mult, parameters, outcomes)?;
+    let (residual, at) = stationarity(t, x, mult, &evaluated.jac)?;
     if residual.is_nan() || residual > STATIONARITY_LIMIT {
         return Err(SensitivityError::NotStationary {
             residual,
@@ -432,10 +508,10 @@ pub fn analyse(
     let active = active_set(t, x, mult)?;
     let first = analyse_with(
         t,
-        x,
         mult,
         parameters,
         outcomes,
+        &evaluated,
         active.clone(),
         residual,
         started,
@@ -452,10 +528,10 @@ pub fn analyse(
     for policy in [WeakPolicy::HoldAll, WeakPolicy::ReleaseAll] {
         let other = analyse_with(
             t,
-            x,
             mult,
             parameters,
             outcomes,
+            &evaluated,
             with_weak_policy(&active, policy),
             residual,
             started,
@@ -482,6 +558,16 @@ pub enum WeakPolicy {
     Ratio,
     HoldAll,
     ReleaseAll,
+}
+
+impl WeakPolicy {
+    pub fn name(self) -> &'static str {
+        match self {
+            WeakPolicy::Ratio => "held where the multiplier exceeds the slack",
+            WeakPolicy::HoldAll => "all held active",
+            WeakPolicy::ReleaseAll => "all released",
+        }
+    }
 }
 
 /// `active` with every weakly active bound held active at its side or released.
@@ -522,15 +608,25 @@ fn with_weak_policy(active: &ActiveSet, policy: WeakPolicy) -> ActiveSet {
 #[allow(clippy::too_many_arguments)]
 fn analyse_with(
     t: &mut Transcription<PedalingDae>,
-    x: &[f64],
     mult: MultiplierSlices,
     parameters: &[ModelParameter],
     outcomes: &[Outcome],
+    evaluated: &AtOptimum,
     active: ActiveSet,
     residual: f64,
     started: std::time::Instant,
 ) -> Result<Analysis, SensitivityError> {
     let (n, m) = (t.n_x(), t.n_g());
+    let AtOptimum {
+        jac,
+        hs,
+        hv,
+        values,
+        grads,
+        derivs,
+        partials,
+        dgrad_ls,
+    } = evaluated;
     // Index maps: free variable → KKT column, active row → KKT row (after the free ones).
     let free: Vec<usize> = (0..n)
         .filter(|&j| active.variables[j] == Activity::Inactive)
@@ -540,9 +636,8 @@ fn analyse_with(
     // have no free column: they leave K (their multipliers are not unique) and must stay
     // satisfied without any variable moving, which they do unless p moves them (checked per
     // parameter below).
-    let jac = jacobian(t, x)?;
     let mut has_free = vec![false; m];
-    for &((r, c), v) in &jac {
+    for &((r, c), v) in jac {
         if v != 0.0 && active.variables[c] == Activity::Inactive {
             has_free[r] = true;
         }
@@ -563,16 +658,8 @@ fn analyse_with(
         row_of[r] = nf + a;
     }
     let order = nf + rows.len();
-    // Hessian of the Lagrangian (lower triangle) and Jacobian.
-    let hs = t.hessian_structure();
-    let mut hv = vec![0.0; hs.len()];
-    if !t.hessian_values(x, 1.0, mult.g, &mut hv) {
-        return Err(SensitivityError::Evaluation(
-            "the Hessian of the Lagrangian is not finite at the solution".into(),
-        ));
-    }
     let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(2 * hs.len() + 2 * jac.len());
-    for (&(r, c), &v) in hs.iter().zip(&hv) {
+    for (&(r, c), &v) in hs.iter().zip(hv) {
         let (kr, kc) = (col_of[r], col_of[c]);
         if kr != usize::MAX && kc != usize::MAX {
             triplets.push((kr, kc, v));
@@ -581,7 +668,7 @@ fn analyse_with(
             }
         }
     }
-    for &((r, c), v) in &jac {
+    for &((r, c), v) in jac {
         let (a, k) = (row_of[r], col_of[c]);
         if a != usize::MAX && k != usize::MAX {
             triplets.push((a, k, v));
@@ -630,36 +717,14 @@ fn analyse_with(
     let kkt_nonzeros = k.nonzeros();
     let factorisation_seconds = started.elapsed().as_secs_f64();
     let solve_started = std::time::Instant::now();
-    // Outcome values and gradients.
-    let mut values = Vec::new();
-    let mut grads = Vec::new();
-    for o in outcomes {
-        let (v, g) = o.evaluate(t, x).map_err(SensitivityError::Evaluation)?;
-        values.push((*o, v));
-        grads.push(g);
-    }
     let bound_of = |r: usize, lo: f64, up: f64| match active.rows[r] {
         Activity::Upper => up,
         _ => lo,
     };
-    // The NLP's and the outcomes' parameter derivatives, all parameters at once.
-    let derivs = t
-        .parameter_derivatives(x, true, parameters)
-        .map_err(SensitivityError::Evaluation)?;
-    let partials: Vec<Vec<f64>> = outcomes
-        .iter()
-        .map(|o| o.parameter_derivatives(t, x, parameters, &derivs))
-        .collect::<Result<_, _>>()
-        .map_err(SensitivityError::Evaluation)?;
     // r_p = (∂(∇ₓL)_F/∂p, ∂(g − b)_A/∂p), one column per parameter.
-    let mut dgrad_ls = Vec::with_capacity(parameters.len());
     let mut dress = Vec::with_capacity(parameters.len());
     let mut r_p = faer::Mat::<f64>::zeros(order, parameters.len());
-    for (col, d) in derivs.iter().enumerate() {
-        let mut dgrad_l = d.gradient.clone();
-        for &(r, c, v) in &d.jacobian {
-            dgrad_l[c] += mult.g[r] * v;
-        }
+    for (col, (d, dgrad_l)) in derivs.iter().zip(dgrad_ls).enumerate() {
         let mut dres = d.constraints.clone();
         for &(r, lo, up) in &d.bounds {
             if active.rows[r] != Activity::Inactive {
@@ -672,7 +737,6 @@ fn analyse_with(
         for (a, &r) in rows.iter().enumerate() {
             r_p[(nf + a, col)] = dres[r];
         }
-        dgrad_ls.push(dgrad_l);
         dress.push(dres);
     }
     // K z = b through the scaled K̃: K̃ (D⁻¹ z) = D b.
@@ -711,7 +775,7 @@ fn analyse_with(
                 (Target::Variable { j, upper }, true) => {
                     // z = ±(∇ₓL)_j: H row j over F, J column j over A.
                     let w = t.dae.variable_scale(j % nv) * if upper { -1.0 } else { 1.0 };
-                    for (&(r, c), &h) in hs.iter().zip(&hv) {
+                    for (&(r, c), &h) in hs.iter().zip(hv) {
                         if r == j && col_of[c] != usize::MAX {
                             phi.push((col_of[c], w * h));
                         }
@@ -719,7 +783,7 @@ fn analyse_with(
                             phi.push((col_of[r], w * h));
                         }
                     }
-                    for &((r, c), v) in &jac {
+                    for &((r, c), v) in jac {
                         if c == j && row_of[r] != usize::MAX {
                             phi.push((row_of[r], w * v));
                         }
@@ -737,7 +801,7 @@ fn analyse_with(
                 }
                 (Target::Row { r, upper }, false) => {
                     let w = t.constraint_scale(r) * if upper { -1.0 } else { 1.0 };
-                    for &((rr, c), v) in &jac {
+                    for &((rr, c), v) in jac {
                         if rr == r && col_of[c] != usize::MAX {
                             phi.push((col_of[c], w * v));
                         }
@@ -876,7 +940,7 @@ fn analyse_with(
         });
     }
     Ok(Analysis {
-        outcomes: values,
+        outcomes: values.clone(),
         parameters: parameters_out,
         envelope,
         active,
