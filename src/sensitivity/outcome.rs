@@ -176,3 +176,86 @@ impl Outcome {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::criteria::CriterionConfig;
+    use crate::model::Model;
+    use crate::solve::{GuessSource, MeshGuess, SolveSettings, build_nlp};
+    use crate::transcription::{Dae, Scheme};
+
+    fn transcription(model: &Model, guess: GuessSource) -> (Transcription<PedalingDae>, Vec<f64>) {
+        let sys = crate::system::System::new(model.clone());
+        let reference = crate::outputs::load_reference(None, sys.model.crank_length).unwrap();
+        let settings = SolveSettings {
+            criterion: CriterionConfig::preset("ENERGY", None).unwrap(),
+            intervals: 3,
+            scheme: Scheme::HermiteSimpson,
+            guess,
+            ipopt: Default::default(),
+            mesh_sequence: Vec::new(),
+        };
+        let (nlp, _) = build_nlp(&sys, &settings, &reference).unwrap();
+        let x = nlp.initial.clone();
+        (nlp.transcription, x)
+    }
+
+    /// Every outcome's gradient and parameter derivative against central differences (of
+    /// the outcome at moved variables, and of the outcome of the changed model's
+    /// transcription at the same variables), at the default guess of a 3-interval NLP.
+    #[test]
+    fn gradients_and_parameter_derivatives_match_central_differences() {
+        let model = Model::load(&crate::paths::crate_root().join("models/standard.toml")).unwrap();
+        let (mut t, x) = transcription(&model, GuessSource::Default);
+        let params = ModelParameter::all(&model);
+        let nlp = t.parameter_derivatives(&x, true, &params).unwrap();
+        let points = t.point_vectors(&x);
+        for o in Outcome::ALL {
+            let (_, grad) = o.evaluate(&mut t, &x).unwrap();
+            let scale = grad.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+            for j in 0..x.len() {
+                let h = 1e-6 * t.dae.variable_scale(j % t.n_vars);
+                let mut xp = x.clone();
+                xp[j] += h;
+                let mut xm = x.clone();
+                xm[j] -= h;
+                let fd = (o.evaluate(&mut t, &xp).unwrap().0 - o.evaluate(&mut t, &xm).unwrap().0)
+                    / (2.0 * h);
+                assert!(
+                    (fd - grad[j]).abs() <= 1e-6 * (scale + fd.abs()),
+                    "{} / {}: analytic {:e}, fd {fd:e}",
+                    o.name(),
+                    t.variable_name(j),
+                    grad[j]
+                );
+            }
+            let partials = o.parameter_derivatives(&t, &x, &params, &nlp).unwrap();
+            let (m0, _) = o.evaluate(&mut t, &x).unwrap();
+            for (k, p) in params.iter().enumerate() {
+                let v = p.value(&model);
+                let h = 1e-5 * v;
+                let at = |value: f64| {
+                    let changed = p.with_value(&model, value).unwrap();
+                    let guess = GuessSource::Mesh(MeshGuess {
+                        scheme: Scheme::HermiteSimpson,
+                        intervals: 3,
+                        points: points.clone(),
+                        multipliers: None,
+                        warm: false,
+                    });
+                    let (mut tp, _) = transcription(&changed, guess);
+                    o.evaluate(&mut tp, &x).unwrap().0
+                };
+                let fd = (at(v + h) - at(v - h)) / (2.0 * h);
+                assert!(
+                    (fd - partials[k]).abs() <= 1e-6 * (fd.abs() + m0.abs() / v),
+                    "{} / {}: analytic {:e}, fd {fd:e}",
+                    o.name(),
+                    p.name(&model),
+                    partials[k]
+                );
+            }
+        }
+    }
+}
