@@ -2,12 +2,17 @@
 
 /// FNV-1a 64 of `bytes`, as `fnv1a64:<16 hex digits>`.
 pub fn hash_bytes(bytes: &[u8]) -> String {
+    format!("fnv1a64:{:016x}", fnv1a64(bytes))
+}
+
+/// FNV-1a 64 of `bytes` as a number (seeds derived from labels).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
-    format!("fnv1a64:{h:016x}")
+    h
 }
 
 #[cfg(test)]

@@ -42,6 +42,7 @@ pub mod solver;
 pub mod split;
 pub mod strength;
 pub mod studies;
+pub mod sweep;
 pub mod system;
 pub mod transcription;
 pub mod validation;

@@ -57,6 +57,10 @@ enum Command {
     /// (F_max, time constants, frame, task), ranked as elasticities, from one KKT
     /// factorisation; --validate compares with re-solves.
     Sensitivity(commands::sensitivity::SensitivityArgs),
+    /// Parameter sweeps: a plan of criteria × model-field axes × starts, solved by worker
+    /// processes here (--jobs) or as a Slurm job array (--slurm), resumable; `sweep collect
+    /// DIR` tabulates and plots the results.
+    Sweep(commands::sweep::SweepArgs),
 }
 
 /// Restore the default SIGPIPE action, as command-line tools do: `pedalopt … | head` then ends
@@ -113,6 +117,7 @@ fn main() {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Plot(args) => commands::plot::run(&args),
         Command::Sensitivity(args) => commands::sensitivity::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
     };
     match result {
         Ok(code) => std::process::exit(code),

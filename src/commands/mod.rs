@@ -14,6 +14,7 @@ pub mod simulate;
 pub mod solve;
 pub mod split_model;
 pub mod study;
+pub mod sweep;
 pub mod torque_angle;
 pub mod validate;
 pub mod validate_predictions;

@@ -366,8 +366,14 @@ fn sibling(path: &Path, tag: &str) -> PathBuf {
 
 /// Files of which one marks a directory as a pedalopt result (`summary.json` of solve,
 /// simulate, anneal, torque-angle; `report.md` of the studies; `reference_channels.csv` of
-/// reference).
-pub const RESULT_MARKERS: [&str; 3] = ["summary.json", "report.md", "reference_channels.csv"];
+/// reference; `sweep.json` of a sweep and `job.json` of one of its jobs).
+pub const RESULT_MARKERS: [&str; 5] = [
+    "summary.json",
+    "report.md",
+    "reference_channels.csv",
+    "sweep.json",
+    "job.json",
+];
 
 /// Whether `dir` is a pedalopt result directory (or empty): only such a directory is replaced
 /// by `--force`, so that a mistyped `--out models --force` cannot delete other files.

@@ -56,7 +56,7 @@ pub fn plan_starts(
     starts: usize,
     seed: u64,
 ) -> Vec<StartPlan> {
-    let label_tag = fnv64(label.as_bytes());
+    let label_tag = crate::hash::fnv1a64(label.as_bytes());
     let mut order: Vec<&(String, PathBuf)> = others.iter().collect();
     // Fisher–Yates with a SplitMix64 stream of the study's seed and the criterion's label.
     let mut state = crate::annealing::derive_seed(seed, &[label_tag, 0]);
@@ -276,16 +276,6 @@ pub fn folder_in(dir: &Path, folder: &str) -> PathBuf {
     } else {
         dir.join(folder)
     }
-}
-
-/// FNV-1a 64 of `bytes`.
-fn fnv64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// One step of SplitMix64 (Steele, Lea & Flood 2014).
