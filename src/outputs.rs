@@ -195,7 +195,7 @@ pub(crate) fn reference_band(reference: Option<&ReferenceSet>, name: &str) -> Op
     let x: Vec<f64> = (0..=360).map(|d| d as f64).collect();
     let mean: Vec<f64> = x.iter().map(|d| curve.mean(d.to_radians()).value).collect();
     let sd: Vec<f64> = x.iter().map(|d| curve.sd(d.to_radians()).value).collect();
-    Some(Band::mean_sd("reference mean ± SD", x, &mean, &sd, 1.0).with_colour(7))
+    Some(Band::mean_sd("reference mean ± SD", x, &mean, &sd, 1.0))
 }
 
 fn leg_panel(
@@ -240,6 +240,7 @@ fn leg_panel(
 pub fn write_figures(
     dir: &Path,
     title: &str,
+    caption: &str,
     sys: &System,
     samples: &[Sample],
     derived: &[Derived],
@@ -248,7 +249,9 @@ pub fn write_figures(
     let x = crank_axis(samples, derived);
     let col = |f: &dyn Fn(&Derived) -> f64| -> Vec<f64> { derived.iter().map(f).collect() };
     // Kinematics.
-    let mut fig = Figure::new(format!("{title}: kinematics")).with_columns(2);
+    let mut fig = Figure::new(format!("Kinematics: {title}"))
+        .with_caption(caption)
+        .with_columns(2);
     for (j, name) in ["hip flexion", "knee flexion", "ankle dorsiflexion"]
         .iter()
         .enumerate()
@@ -274,7 +277,9 @@ pub fn write_figures(
     ));
     write_svg(dir.join("kinematics.svg"), &fig)?;
     // Kinetics.
-    let mut fig = Figure::new(format!("{title}: kinetics")).with_columns(2);
+    let mut fig = Figure::new(format!("Kinetics: {title}"))
+        .with_caption(caption)
+        .with_columns(2);
     let (xt, yt) = wrapped(&x, &col(&|d| d.crank_torque[0] + d.crank_torque[1]));
     fig = fig.with_panel(
         Panel::new("crank torque, both legs", "torque [N m]")
@@ -329,7 +334,9 @@ pub fn write_figures(
     write_svg(dir.join("kinetics.svg"), &fig)?;
     // Muscles (right leg).
     let n = sys.n_muscles();
-    let mut fig = Figure::new(format!("{title}: right-leg muscles")).with_columns(3);
+    let mut fig = Figure::new(format!("Right-leg excitations and activations: {title}"))
+        .with_caption(caption)
+        .with_columns(3);
     for m in 0..n {
         let id = sys.muscle_id(crate::skeleton::Leg::Right, m);
         let (xe, ye) = wrapped(
@@ -355,26 +362,35 @@ pub fn write_figures(
         );
     }
     write_svg(dir.join("muscles.svg"), &fig)?;
-    // Energetics and forces (right leg).
-    let mut fig =
-        Figure::new(format!("{title}: right-leg muscle forces and energetics")).with_columns(3);
+    // Forces (right leg), one quantity per axis: tendon force [N] here, powers [W] below.
+    let mut fig = Figure::new(format!("Right-leg muscle forces: {title}"))
+        .with_caption(caption)
+        .with_columns(3);
     for m in 0..n {
         let id = sys.muscle_id(crate::skeleton::Leg::Right, m);
         let (xf, yf) = wrapped(&x, &col(&|d| d.tendon_force[id]));
+        fig = fig.with_panel(
+            Panel::new(sys.model.muscles[m].name.clone(), "force [N]")
+                .with_series(Series::new("tendon force", xf, yf).with_colour(0)),
+        );
+    }
+    write_svg(dir.join("muscle_forces.svg"), &fig)?;
+    // Energetics (right leg): metabolic rate and CE power, both in W.
+    let mut fig = Figure::new(format!("Right-leg muscle energetics: {title}"))
+        .with_caption(caption)
+        .with_columns(3);
+    for m in 0..n {
+        let id = sys.muscle_id(crate::skeleton::Leg::Right, m);
         let (xm, ym) = wrapped(&x, &col(&|d| d.metabolic_exact[id]));
         let (xp, yp) = wrapped(&x, &col(&|d| d.ce_power[id]));
         fig = fig.with_panel(
-            Panel::new(
-                format!("{} force [N] and powers [W]", sys.model.muscles[m].name),
-                "N / W",
-            )
-            .with_series(Series::new("tendon force", xf, yf).with_colour(0))
-            .with_series(Series::new("metabolic rate", xm, ym).with_colour(3))
-            .with_series(
-                Series::new("CE power", xp, yp)
-                    .with_colour(4)
-                    .with_style(Style::Dashed),
-            ),
+            Panel::new(sys.model.muscles[m].name.clone(), "power [W]")
+                .with_series(Series::new("metabolic rate", xm, ym).with_colour(3))
+                .with_series(
+                    Series::new("CE power", xp, yp)
+                        .with_colour(4)
+                        .with_style(Style::Dashed),
+                ),
         );
     }
     write_svg(dir.join("energetics.svg"), &fig)?;
@@ -404,6 +420,7 @@ pub fn write_time_series(
 pub fn write_revolution(
     dir: &Path,
     title: &str,
+    caption: &str,
     sys: &System,
     samples: &[Sample],
     reference: Option<&ReferenceSet>,
@@ -425,8 +442,192 @@ pub fn write_revolution(
         &derived,
         comments,
     )?;
-    write_figures(dir, title, sys, samples, &derived, reference)?;
+    write_figures(dir, title, caption, sys, samples, &derived, reference)?;
+    write_opensim(dir, sys, samples, &derived, &[("pedalopt_title", title)])?;
     Ok((summary, rmsd))
+}
+
+/// The OpenSim name of a global muscle: the model file's `opensim_name` (of the right
+/// leg's muscle; `_r` becomes `_l` for the left), or pedalopt's label (`GMAX_r`).
+fn opensim_muscle_name(sys: &System, id: usize) -> String {
+    // Two muscles with one OpenSim name (a hand-made model) would give two columns of one
+    // name: then every muscle keeps pedalopt's label.
+    let names: Vec<Option<&String>> = sys
+        .model
+        .file
+        .muscles
+        .iter()
+        .map(|m| m.opensim_name.as_ref())
+        .collect();
+    let repeated = names
+        .iter()
+        .enumerate()
+        .any(|(i, n)| n.is_some() && names[..i].contains(n));
+    if repeated {
+        return sys.muscle_label(id);
+    }
+    let n = sys.n_muscles();
+    let (m, left) = (id % n, id >= n);
+    match sys
+        .model
+        .file
+        .muscles
+        .get(m)
+        .and_then(|f| f.opensim_name.clone())
+    {
+        Some(name) if left => match name.strip_suffix("_r") {
+            Some(stem) => format!("{stem}_l"),
+            None => format!("{name}_l"),
+        },
+        Some(name) => name,
+        None => sys.muscle_label(id),
+    }
+}
+
+/// The OpenSim (Moco) state columns of a revolution and their values per sample: crank angle
+/// and speed, each leg's hip flexion, knee angle (flexion positive) and ankle angle
+/// (dorsiflexion positive) and their speeds [rad, rad/s], then per muscle (right leg first)
+/// activation and fibre length [m] (docs/OPENSIM.md).
+fn opensim_states(
+    sys: &System,
+    samples: &[Sample],
+    derived: &[Derived],
+) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut names = vec![
+        "/jointset/ground_crank/crank_angle/value".to_string(),
+        "/jointset/ground_crank/crank_angle/speed".to_string(),
+    ];
+    for side in ["r", "l"] {
+        for (joint, coord) in [
+            ("hip", "hip_flexion"),
+            ("knee", "knee_angle"),
+            ("ankle", "ankle_angle"),
+        ] {
+            names.push(format!("/jointset/{joint}_{side}/{coord}_{side}/value"));
+            names.push(format!("/jointset/{joint}_{side}/{coord}_{side}/speed"));
+        }
+    }
+    let nm = 2 * sys.n_muscles();
+    for id in 0..nm {
+        let m = opensim_muscle_name(sys, id);
+        names.push(format!("/forceset/{m}/activation"));
+        names.push(format!("/forceset/{m}/fiber_length"));
+    }
+    let rows = samples
+        .iter()
+        .zip(derived)
+        .map(|(s, d)| {
+            let mut r = vec![s.q[0], s.v[0]];
+            for l in 0..2 {
+                for j in 0..3 {
+                    r.push(d.joint_deg[l][j].to_radians());
+                    r.push(d.joint_velocity[l][j]);
+                }
+            }
+            for id in 0..nm {
+                let l_opt = sys.model.muscles[id % sys.n_muscles()].optimal_length;
+                r.push(s.activation[id]);
+                r.push(s.fibre_length[id] * l_opt);
+            }
+            r
+        })
+        .collect();
+    (names, rows)
+}
+
+/// Write a revolution as OpenSim storage files (`crate::io::sto`): `solution.sto` (Moco's
+/// trajectory layout: states, then the controls, i.e. each muscle's excitation as
+/// `/forceset/<muscle>`), `states.sto` and `controls.sto`. `extra` header lines follow
+/// Moco's.
+pub fn write_opensim(
+    dir: &Path,
+    sys: &System,
+    samples: &[Sample],
+    derived: &[Derived],
+    extra: &[(&str, &str)],
+) -> Result<(), OutputError> {
+    use crate::io::sto::{StoTable, write_sto};
+    let (state_names, state_rows) = opensim_states(sys, samples, derived);
+    let nm = 2 * sys.n_muscles();
+    let control_names: Vec<String> = (0..nm)
+        .map(|id| format!("/forceset/{}", opensim_muscle_name(sys, id)))
+        .collect();
+    let header = |states: usize, controls: usize| {
+        let mut h: Vec<(String, String)> = vec![
+            ("inDegrees".into(), "no".into()),
+            ("num_controls".into(), controls.to_string()),
+            ("num_derivatives".into(), "0".into()),
+            ("num_multipliers".into(), "0".into()),
+            ("num_parameters".into(), "0".into()),
+            ("num_slacks".into(), "0".into()),
+            ("num_states".into(), states.to_string()),
+            ("DataType".into(), "double".into()),
+            ("version".into(), "3".into()),
+            ("pedalopt_version".into(), crate::commands::tool_version()),
+            ("pedalopt_model".into(), sys.model.name.clone()),
+        ];
+        h.extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+        h
+    };
+    let time = |i: usize| samples[i].time;
+    let table = |names: Vec<String>, rows: Vec<Vec<f64>>, states: usize, controls: usize| {
+        let mut columns = vec!["time".to_string()];
+        columns.extend(names);
+        StoTable {
+            header: header(states, controls),
+            columns,
+            rows: rows
+                .into_iter()
+                .enumerate()
+                .map(|(i, r)| std::iter::once(time(i)).chain(r).collect())
+                .collect(),
+        }
+    };
+    let controls: Vec<Vec<f64>> = samples.iter().map(|s| s.excitation.clone()).collect();
+    let ns = state_names.len();
+    let mut both_names = state_names.clone();
+    both_names.extend(control_names.clone());
+    let both_rows: Vec<Vec<f64>> = state_rows
+        .iter()
+        .zip(&controls)
+        .map(|(a, b)| a.iter().chain(b).copied().collect())
+        .collect();
+    write_sto(
+        &dir.join("solution.sto"),
+        &table(both_names, both_rows, ns, nm),
+    )?;
+    write_sto(
+        &dir.join("states.sto"),
+        &table(state_names, state_rows, ns, 0),
+    )?;
+    write_sto(
+        &dir.join("controls.sto"),
+        &table(control_names, controls, 0, nm),
+    )?;
+    Ok(())
+}
+
+/// A criterion's name in a reader's words, for figure titles: the presets spelled out (with
+/// their exponent), any other name as it is.
+pub fn criterion_in_words(name: &str) -> String {
+    let upper = name.to_uppercase();
+    let words = match upper.as_str() {
+        "TRACKING" => Some("tracking of measured pedaling".to_string()),
+        "ENERGY" => Some("minimum metabolic energy".to_string()),
+        "SMOOTH-ENERGY" => Some("smooth pedaling + minimum metabolic energy".to_string()),
+        "FDOT" => Some("minimum muscle force rate".to_string()),
+        _ => [("STRESS", "stress"), ("ACT", "activation")]
+            .iter()
+            .find_map(|(prefix, word)| {
+                let p = upper.strip_prefix(prefix)?;
+                p.parse::<f64>().ok()?;
+                Some(format!("minimum {word}^{p}"))
+            }),
+    };
+    match words {
+        Some(w) => format!("{w} ({name})"),
+        None => name.to_string(),
+    }
 }
 
 /// Which reference channels are raw and which derived (for reports).

@@ -164,8 +164,20 @@ pub fn derived_joint_moments(
 /// The reference set with the derived joint moments added.
 pub fn reference_with_moments(sys: &System) -> Result<ReferenceSet, ReferenceMomentsError> {
     let mut r = crate::outputs::load_reference(None, sys.model.crank_length)?;
-    for c in derived_joint_moments(sys, &r)? {
-        r.add_sampled(c)?;
-    }
+    add_derived_moments(sys, &mut r)?;
     Ok(r)
+}
+
+/// Add the derived joint moments to `reference`, except channels it already has (a
+/// reference file may carry its own moments).
+pub fn add_derived_moments(
+    sys: &System,
+    reference: &mut ReferenceSet,
+) -> Result<(), ReferenceMomentsError> {
+    for c in derived_joint_moments(sys, reference)? {
+        if reference.get(&c.name).is_none() {
+            reference.add_sampled(c)?;
+        }
+    }
+    Ok(())
 }

@@ -343,6 +343,7 @@ fn same_seed_same_files() {
         "kinetics.svg",
         "muscles.svg",
         "energetics.svg",
+        "muscle_forces.svg",
     ] {
         assert!(names.iter().any(|n| n == f), "{f} missing from {names:?}");
     }

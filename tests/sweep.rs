@@ -19,13 +19,19 @@ fn scratch(name: &str) -> PathBuf {
 /// A small plan: 2 cadences × (ACT10, TRACKING) × `starts` on an 8-interval mesh.
 fn write_plan(dir: &Path, starts: usize, cadences: &str) -> PathBuf {
     let path = dir.join("plan.toml");
+    // The model by a path relative to the plan (as the shipped examples give it), so the
+    // workers, which run from the sweep directory's copy of the plan, must not re-resolve it.
+    let models = dir.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("models/standard.toml"),
+        models.join("standard.toml"),
+    )
+    .unwrap();
     std::fs::write(
         &path,
         format!(
-            "format_version = 1\nname = \"test\"\nmodel = \"{}\"\ncriteria = [\"ACT10\", \"TRACKING\"]\nnodes = 8\nstarts = {starts}\n[axes]\n\"task.cadence_rpm\" = {cadences}\n",
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("models/standard.toml")
-                .display()
+            "format_version = 1\nname = \"test\"\nmodel = \"models/standard.toml\"\ncriteria = [\"ACT10\", \"TRACKING\"]\nnodes = 8\nstarts = {starts}\n[axes]\n\"task.cadence_rpm\" = {cadences}\n"
         ),
     )
     .unwrap();
@@ -129,7 +135,9 @@ fn parallel_and_serial_sweeps_agree() {
     let md = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(md.contains("**8 jobs**: 8 converged."), "{md}");
     let svg = std::fs::read_to_string(a.join("figures/task_cadence_rpm.svg")).unwrap();
-    assert!(svg.contains("task.cadence_rpm") && svg.contains("ACT10"));
+    assert!(
+        svg.contains("cadence [rpm]") && svg.contains("task.cadence_rpm") && svg.contains("ACT10")
+    );
     // A rerun solves nothing.
     let out = pedalopt_ok([
         "sweep",

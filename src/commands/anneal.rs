@@ -328,12 +328,18 @@ pub fn write_outputs(
     let model = provenance.model_path.clone();
     let last = problem.last_revolution(run);
     let title = format!(
-        "{} (annealing, seed {seed}, last of {} revolutions)",
-        problem.criterion.name, problem.config.revolutions
+        "{} by simulated annealing, {} model",
+        crate::outputs::criterion_in_words(&problem.criterion.name),
+        sys.model.name
+    );
+    let caption = format!(
+        "block excitations, forward shooting, annealing seed {seed}; last of {} revolutions",
+        problem.config.revolutions
     );
     let (rev, rmsd) = crate::outputs::write_revolution(
         out,
         &title,
+        &caption,
         sys,
         last,
         Some(reference),

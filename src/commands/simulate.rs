@@ -219,7 +219,9 @@ pub fn run(args: &SimulateArgs) -> Result<i32, String> {
         return Err(format!("--rtol must lie in (0, 0.1) (got {rtol})"));
     }
     let sys = super::load_system(model)?;
-    let reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
+    let mut reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
+    crate::reference_moments::add_derived_moments(&sys, &mut reference)
+        .map_err(|e| e.to_string())?;
     let exc = load_excitation(excitations, &sys)?;
     let fm = ForwardModel::new(&sys, &exc, SimulationOptions::default());
     let start = fm.start_state(reference_start_feet(&reference))?;
@@ -275,7 +277,11 @@ pub fn run(args: &SimulateArgs) -> Result<i32, String> {
         .map_err(|e| e.to_string())?;
     let (summary, rmsd) = crate::outputs::write_revolution(
         &out.join("last_revolution"),
-        "forward simulation, last revolution",
+        &format!("Forward simulation, {} model", sys.model.name),
+        &format!(
+            "last of {revolutions} revolutions under {}; Dormand–Prince, rtol {rtol:e}",
+            excitations.display()
+        ),
         &sys,
         last,
         Some(&reference),

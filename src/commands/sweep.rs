@@ -151,9 +151,11 @@ pub fn run(args: &SweepArgs) -> Result<i32, String> {
 }
 
 fn run_one_command(a: &RunOneArgs) -> Result<i32, String> {
-    let plan = Plan::load(&a.plan).map_err(|e| e.to_string())?;
+    // The plan is identified by its text (its hash); the job runs from the plan as resolved
+    // when the sweep was planned (sweep.json), so the copy DIR/plan.toml, whose relative
+    // paths do not resolve from DIR, is as good as the original.
     let sweep = SweepDir::open(&a.out).map_err(|e| e.to_string())?;
-    sweep.check_plan(&plan).map_err(|e| e.to_string())?;
+    sweep.check_plan_file(&a.plan).map_err(|e| e.to_string())?;
     let job = sweep.job(a.job).map_err(|e| e.to_string())?.id.clone();
     match run_one(&sweep, a.job).map_err(|e| e.to_string())? {
         RunOne::Skipped => {

@@ -11,6 +11,7 @@ pub mod csv;
 pub mod json;
 pub mod plot;
 pub mod result_dir;
+pub mod sto;
 
 use std::path::{Path, PathBuf};
 

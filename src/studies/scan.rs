@@ -383,19 +383,12 @@ pub fn chart(
     scan: &Scan,
     points: &[ScannedPoint<'_>],
 ) -> Result<(), crate::io::IoError> {
-    use crate::io::plot::{Figure, LegendPosition, Panel, Series, Style, write_svg};
+    use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
     let p = scan.spec.parameter.name();
     let ok: Vec<&ScannedPoint<'_>> = points.iter().filter(|pt| pt.summary.converged).collect();
     let xs: Vec<f64> = ok.iter().map(|pt| pt.value).collect();
     let panel = |title: &str, unit: &str, y: Vec<f64>| {
-        // The legend in the corner the curve leaves free (it falls or rises to the right).
-        let rising = y.last() > y.first();
-        let mut panel = Panel::new(title, unit);
-        panel.legend = if rising {
-            LegendPosition::LowerRight
-        } else {
-            LegendPosition::UpperRight
-        };
+        let panel = Panel::new(title, unit);
         panel
             .with_x_axis(p, None, None)
             .with_series(Series::new(scan.base.clone(), xs.clone(), y.clone()))

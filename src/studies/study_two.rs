@@ -1318,7 +1318,7 @@ fn force_vectors(dir: &Path) -> Result<(Vec<f64>, Vec<f64>), StudyError> {
     Ok((vx, vy))
 }
 
-/// A panel with the pedal path (crank circle) on equal-ish axes, for force vectors.
+/// A panel with the pedal path (crank circle) on equal axes, for force vectors.
 fn pedal_path_panel(title: String) -> Panel {
     let mut p = Panel::new(title, "y [m]").with_x_axis("x [m]", Some((-0.45, 0.45)), None);
     p.y_range = Some((-0.45, 0.35));
@@ -1328,7 +1328,8 @@ fn pedal_path_panel(title: String) -> Panel {
     let circle_y: Vec<f64> = (0..=72)
         .map(|i| 0.17 * (i as f64 * 5f64.to_radians()).cos())
         .collect();
-    p.with_series(Series::new("pedal path", circle_x, circle_y).with_colour(7))
+    p.equal_aspect = true;
+    p.with_series(Series::new("pedal path", circle_x, circle_y).with_colour(6))
 }
 
 /// A quantity of one muscle's revolution summary.

@@ -20,7 +20,7 @@
 use super::SweepError;
 use super::run::{FAILURE_FILE, JobFailure, JobStatus, SweepDir, status};
 use crate::commands::solve::SolveSummary;
-use crate::io::plot::{Band, Figure, LegendPosition, Panel, Series, Style};
+use crate::io::plot::{Band, Figure, Panel, Series, Style};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
@@ -277,14 +277,27 @@ pub fn figures(sweep: &SweepDir, rows: &[Row]) -> Vec<(String, Figure)> {
                 lines.entry((c, others.clone())).or_default().push(p.index);
             }
         }
+        let model_stem = plan
+            .model
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let mut figure = Figure::new(format!(
             "Sweep {}: outcomes against {}",
-            plan.name, axis.field
+            plan.name,
+            axis_label(&axis.field)
+        ))
+        .with_caption(format!(
+            "{model_stem} model, Hermite–Simpson collocation on {} intervals, best of {} start{} per point (model field {})",
+            plan.nodes,
+            plan.starts,
+            if plan.starts == 1 { "" } else { "s" },
+            axis.field
         ))
         .with_columns(2);
         for (title, unit, f) in outcomes() {
-            let mut panel = Panel::new(title, unit).with_x_axis(axis.field.clone(), None, None);
-            panel.legend = LegendPosition::UpperRight;
+            let mut panel =
+                Panel::new(title, unit).with_x_axis(axis_label(&axis.field), None, None);
             for (line, ((c, _), pts)) in lines.iter().enumerate() {
                 let mut x = Vec::new();
                 let mut y = Vec::new();
@@ -339,6 +352,29 @@ pub fn figures(sweep: &SweepDir, rows: &[Row]) -> Vec<(String, Figure)> {
         out.push((format!("{}.svg", file_stem(&axis.field)), figure));
     }
     out
+}
+
+/// An axis's label in a reader's words: the fields the shipped plans sweep spelled out with
+/// their unit, any other field as its path.
+pub fn axis_label(field: &str) -> String {
+    let known = match field {
+        "task.cadence_rpm" => Some("cadence [rpm]"),
+        "task.power_w" => Some("power [W]"),
+        "geometry.hip_to_crank_distance" => Some("hip-to-crank distance (seat height) [m]"),
+        "geometry.crank_length" => Some("crank length [m]"),
+        "geometry.seat_tube_angle_deg" => Some("seat-tube angle [deg]"),
+        _ => None,
+    };
+    if let Some(k) = known {
+        return k.to_string();
+    }
+    let parts: Vec<&str> = field.split('.').collect();
+    match parts.as_slice() {
+        ["muscle", name, "max_isometric_force"] => format!("{name} maximum isometric force [N]"),
+        ["muscle", name, "optimal_fibre_length"] => format!("{name} optimal fibre length [m]"),
+        ["muscle", name, "tendon_slack_length"] => format!("{name} tendon slack length [m]"),
+        _ => field.to_string(),
+    }
 }
 
 fn file_stem(field: &str) -> String {

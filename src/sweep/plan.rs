@@ -205,11 +205,11 @@ impl Plan {
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         let resolve = |p: &Path| -> PathBuf {
-            if p.is_absolute() {
+            lexically_normal(&if p.is_absolute() {
                 p.to_path_buf()
             } else {
                 dir.join(p)
-            }
+            })
         };
         let model = resolve(&file.model);
         if !model.is_file() {
@@ -365,6 +365,28 @@ impl AxisValues {
     pub fn is_empty(&self) -> bool {
         self.list().is_empty()
     }
+}
+
+/// `a/b/../c` as `a/c` (`.` dropped, `..` taking back the component before it), without
+/// touching the file system, so that reports name `models/standard.toml`, not
+/// `examples/sweeps/../../models/standard.toml`.
+fn lexically_normal(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.components().next_back() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(".."),
+            },
+            other => out.push(other),
+        }
+    }
+    out
 }
 
 /// The axes in the file's order: the leaves of the `[axes]` table (a list, or a table with
@@ -589,6 +611,19 @@ mod tests {
         assert_eq!(jobs[5].id, "p001-ACT10-s2");
         assert_eq!((jobs[5].point, jobs[5].criterion, jobs[5].start), (1, 0, 2));
         assert!(jobs.iter().enumerate().all(|(i, j)| j.index == i));
+    }
+
+    #[test]
+    fn paths_are_normalised_lexically() {
+        assert_eq!(
+            lexically_normal(Path::new("/a/examples/sweeps/../../models/m.toml")),
+            PathBuf::from("/a/models/m.toml")
+        );
+        assert_eq!(
+            lexically_normal(Path::new("../x/./y")),
+            PathBuf::from("../x/y")
+        );
+        assert_eq!(lexically_normal(Path::new("/..")), PathBuf::from("/"));
     }
 
     #[test]

@@ -201,16 +201,20 @@ impl SweepDir {
         Ok(())
     }
 
-    /// Refuse a plan file that is not the one this directory was planned from.
-    pub fn check_plan(&self, plan: &Plan) -> Result<(), SweepError> {
-        if plan.hash != self.record.plan.hash {
+    /// Refuse a plan file whose text is not the one this directory was planned from.
+    pub fn check_plan_file(&self, path: &Path) -> Result<(), SweepError> {
+        let text = std::fs::read(path).map_err(|source| SweepError::ReadPlan {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let hash = crate::hash::hash_bytes(&text);
+        if hash != self.record.plan.hash {
             return Err(SweepError::Directory {
                 dir: self.dir.clone(),
                 message: format!(
-                    "was planned from a plan with hash {}, but {} has hash {}; run-one takes the plan the sweep was made with (its copy is {})",
+                    "was planned from a plan with hash {}, but {} has hash {hash}; run-one takes the plan the sweep was made with (its copy is {})",
                     self.record.plan.hash,
-                    plan.path.display(),
-                    plan.hash,
+                    path.display(),
                     self.dir.join("plan.toml").display()
                 ),
             });

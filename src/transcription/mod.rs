@@ -75,6 +75,14 @@ impl Scheme {
             Scheme::HermiteSimpson => "hermite-simpson",
         }
     }
+
+    /// The scheme's name in prose (figure captions).
+    pub fn description(self) -> &'static str {
+        match self {
+            Scheme::Trapezoidal => "trapezoidal",
+            Scheme::HermiteSimpson => "Hermite–Simpson",
+        }
+    }
 }
 
 /// A scheme name other than `trapezoidal` or `hermite-simpson`.

@@ -111,8 +111,12 @@ pub fn run(args: &SolveArgs) -> Result<i32, String> {
         return Err("--max-iter must be at least 1".into());
     }
     let sys = super::load_system(&args.model)?;
-    let reference =
+    let mut reference =
         crate::outputs::load_reference(args.reference.as_deref(), sys.model.crank_length)?;
+    // The joint moments by inverse dynamics of the mean pedal forces, for the figures' bands
+    // and the RMSD table (tracking uses only the channels its criterion names).
+    crate::reference_moments::add_derived_moments(&sys, &mut reference)
+        .map_err(|e| e.to_string())?;
     let criterion = criterion_from_arg(&args.criterion, args.exponent)?;
     let guess = guess_for_criterion(
         args.guess.as_deref(),

@@ -28,14 +28,20 @@ pub fn write_outputs(
     )?;
     let model_abs = provenance.model_path.clone();
     let title = format!(
-        "{} ({}, N = {})",
-        settings.criterion.name,
-        settings.scheme.name(),
-        settings.intervals
+        "{}, {} model",
+        crate::outputs::criterion_in_words(&settings.criterion.name),
+        sys.model.name
+    );
+    let caption = format!(
+        "{} direct collocation, N = {} intervals; {}",
+        settings.scheme.description(),
+        settings.intervals,
+        crate::commands::tool_version()
     );
     let (rev, rmsd) = crate::outputs::write_revolution(
         out,
         &title,
+        &caption,
         sys,
         &outcome.samples,
         Some(reference),

@@ -54,7 +54,10 @@ pub enum Style {
 /// Where a panel's legend goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LegendPosition {
+    /// In a strip below the axes, outside the data (entries in rows, wrapped to the
+    /// panel's width).
     #[default]
+    Below,
     UpperRight,
     UpperLeft,
     LowerRight,
@@ -136,7 +139,8 @@ pub struct Band {
     pub x: Vec<f64>,
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    /// An index into [`PALETTE`]. The fill is this colour at 20 % opacity.
+    /// An index into [`PALETTE`]. The fill is this colour at 20 % opacity, the two edges
+    /// thin lines of it at 60 %, so that the band stays visible in greyscale print.
     pub colour: usize,
 }
 
@@ -183,6 +187,10 @@ pub struct Panel {
     /// The distance between y ticks. `None` picks a round step.
     pub y_tick_step: Option<f64>,
     pub legend: LegendPosition,
+    /// Draw x and y to the same scale (one unit is as long on both axes): the ranges are
+    /// widened about their centres to fill the plotting area. For geometry (a crank circle
+    /// must be a circle).
+    pub equal_aspect: bool,
 }
 
 impl Panel {
@@ -199,7 +207,8 @@ impl Panel {
             y_range: None,
             x_tick_step: Some(90.0),
             y_tick_step: None,
-            legend: LegendPosition::UpperRight,
+            legend: LegendPosition::Below,
+            equal_aspect: false,
         }
     }
 
@@ -233,6 +242,8 @@ impl Panel {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub title: String,
+    /// A smaller line under the title (e.g. the numerical method and mesh); empty for none.
+    pub caption: String,
     pub panels: Vec<Panel>,
     /// The number of panel columns (at least 1, and no more than the number of panels).
     pub columns: usize,
@@ -245,6 +256,7 @@ impl Figure {
     pub fn new(title: impl Into<String>) -> Self {
         Self {
             title: title.into(),
+            caption: String::new(),
             panels: Vec::new(),
             columns: 2,
             panel_size: (480, 320),
@@ -257,6 +269,12 @@ impl Figure {
         self
     }
 
+    /// Sets the caption line under the title (builder style).
+    pub fn with_caption(mut self, caption: impl Into<String>) -> Self {
+        self.caption = caption.into();
+        self
+    }
+
     /// Adds a panel (builder style).
     pub fn with_panel(mut self, panel: Panel) -> Self {
         self.panels.push(panel);
@@ -266,6 +284,7 @@ impl Figure {
 
 const FONT: &str = "sans-serif";
 const FIGURE_TITLE_HEIGHT: u32 = 40;
+const FIGURE_CAPTION_HEIGHT: u32 = 24;
 
 /// Renders `figure` to SVG text.
 pub fn render_svg(figure: &Figure) -> Result<String, IoError> {
@@ -282,6 +301,10 @@ pub fn render_svg(figure: &Figure) -> Result<String, IoError> {
         0
     } else {
         FIGURE_TITLE_HEIGHT
+    } + if figure.caption.is_empty() {
+        0
+    } else {
+        FIGURE_CAPTION_HEIGHT
     };
     let width = pw * columns as u32;
     let height = (ph * rows as u32 + title_h).max(1);
@@ -290,11 +313,19 @@ pub fn render_svg(figure: &Figure) -> Result<String, IoError> {
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
-        let body = if figure.title.is_empty() {
+        let mut body = if figure.title.is_empty() {
             root.clone()
         } else {
             root.titled(&figure.title, (FONT, 26)).map_err(plot_err)?
         };
+        if !figure.caption.is_empty() {
+            body = body
+                .titled(
+                    &figure.caption,
+                    (FONT, 15).into_font().color(&BLACK.mix(0.7)),
+                )
+                .map_err(plot_err)?;
+        }
         if n > 0 {
             let cells = body.split_evenly((rows, columns));
             for ((panel, layout), cell) in figure.panels.iter().zip(&layouts).zip(&cells) {
@@ -318,18 +349,191 @@ fn plot_err<E: std::fmt::Display>(e: E) -> IoError {
     IoError::Plot(e.to_string())
 }
 
+/// What a legend entry shows beside its text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mark {
+    /// A band's fill swatch (palette colour).
+    Band(usize),
+    /// A series' line or point, in its style and palette colour.
+    Line(Style, usize),
+}
+
+/// The named bands and series of a panel, in drawing order.
+fn legend_entries(panel: &Panel) -> Vec<(String, Mark)> {
+    panel
+        .bands
+        .iter()
+        .filter(|b| !b.name.is_empty())
+        .map(|b| (b.name.clone(), Mark::Band(b.colour)))
+        .chain(
+            panel
+                .series
+                .iter()
+                .filter(|s| !s.name.is_empty())
+                .map(|s| (s.name.clone(), Mark::Line(s.style, s.colour))),
+        )
+        .collect()
+}
+
+/// Height of one row of the legend strip [px].
+const LEGEND_ROW_PX: i32 = 20;
+/// Estimated advance of one character of the 14 px legend font [px] (plotters lays out text
+/// without the font's metrics; this errs wide so that entries do not overlap).
+const LEGEND_CHAR_PX: f64 = 7.6;
+/// Width of an entry's mark and the gap to its text [px].
+const LEGEND_MARK_PX: i32 = 26;
+/// Space between entries in a row [px].
+const LEGEND_GAP_PX: i32 = 18;
+/// The strip starts under the plotting area (after the y label area and margin).
+const LEGEND_LEFT_PX: i32 = 72;
+
+/// The entries of the legend strip laid out in rows that fit `width` px: (entry, x) per row.
+fn legend_rows(entries: &[(String, Mark)], width: i32) -> Vec<Vec<(usize, i32)>> {
+    let mut rows: Vec<Vec<(usize, i32)>> = Vec::new();
+    let mut x = LEGEND_LEFT_PX;
+    for (k, (name, _)) in entries.iter().enumerate() {
+        let w = LEGEND_MARK_PX + (name.chars().count() as f64 * LEGEND_CHAR_PX).ceil() as i32;
+        if rows.is_empty() || (x + w > width && x > LEGEND_LEFT_PX) {
+            rows.push(Vec::new());
+            x = LEGEND_LEFT_PX;
+        }
+        rows.last_mut().expect("a row").push((k, x));
+        x += w + LEGEND_GAP_PX;
+    }
+    rows
+}
+
+/// Draw an entry's mark with its left end at (x, y) (pixels of `area`).
+fn draw_mark<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    mark: Mark,
+    x: i32,
+    y: i32,
+) -> Result<(), IoError> {
+    match mark {
+        Mark::Band(c) => {
+            area.draw(&Rectangle::new(
+                [(x, y - 6), (x + 20, y + 6)],
+                palette(c).mix(0.2).filled(),
+            ))
+            .map_err(plot_err)?;
+            for yy in [y - 6, y + 6] {
+                area.draw(&PathElement::new(
+                    vec![(x, yy), (x + 20, yy)],
+                    palette(c).mix(0.6),
+                ))
+                .map_err(plot_err)?;
+            }
+        }
+        Mark::Line(Style::Points, c) => {
+            area.draw(&Circle::new((x + 10, y), 3, palette(c).filled()))
+                .map_err(plot_err)?;
+        }
+        Mark::Line(style, c) => {
+            let line = palette(c).stroke_width(2);
+            let dashes: &[(i32, i32)] = match style {
+                Style::Dashed => &[(0, 7), (12, 20)],
+                Style::Dotted => &[(0, 2), (6, 8), (12, 14), (18, 20)],
+                Style::LongDashed => &[(0, 13)],
+                _ => &[(0, 20)],
+            };
+            for &(a, b) in dashes {
+                area.draw(&PathElement::new(vec![(x + a, y), (x + b, y)], line))
+                    .map_err(plot_err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The ranges of `layout` widened about their centres so that one unit has the same length
+/// in pixels on both axes of a `w` × `h` px plotting area.
+fn equal_aspect_ranges(x: (f64, f64), y: (f64, f64), w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+    let (ux, uy) = ((x.1 - x.0) / w.max(1.0), (y.1 - y.0) / h.max(1.0));
+    let widen = |r: (f64, f64), span: f64| {
+        let c = 0.5 * (r.0 + r.1);
+        (c - 0.5 * span, c + 0.5 * span)
+    };
+    if ux > uy {
+        (x, widen(y, ux * h))
+    } else {
+        (widen(x, uy * w), y)
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     layout: &PanelLayout,
 ) -> Result<(), IoError> {
-    let mut builder = ChartBuilder::on(area);
+    let (area_w, area_h) = area.dim_in_pixel();
+    let entries = legend_entries(panel);
+    let below = panel.legend == LegendPosition::Below && !entries.is_empty();
+    let rows = if below {
+        legend_rows(&entries, area_w as i32 - 16)
+    } else {
+        Vec::new()
+    };
+    let strip_h = if below {
+        rows.len() as i32 * LEGEND_ROW_PX + 4
+    } else {
+        0
+    };
+    let (plot_area, strip) = area.split_vertically((area_h as i32 - strip_h).max(40));
+    // An equal-aspect panel draws its title itself, so that the plotting area's size is known
+    // before the chart is built (plotting area = area − margins − label areas).
+    let (chart_area, own_title) = if panel.equal_aspect && !panel.title.is_empty() {
+        (
+            plot_area
+                .titled(&panel.title, (FONT, 19))
+                .map_err(plot_err)?,
+            true,
+        )
+    } else {
+        (plot_area.clone(), false)
+    };
+    let equal_layout;
+    let layout = if panel.equal_aspect {
+        let (w, h) = chart_area.dim_in_pixel();
+        let (x, y) = equal_aspect_ranges(
+            layout.x,
+            layout.y,
+            w as f64 - 8.0 - 16.0 - 64.0,
+            h as f64 - 8.0 - 8.0 - 42.0,
+        );
+        let mut fixed = panel.clone();
+        fixed.x_range = Some(x);
+        fixed.y_range = Some(y);
+        fixed.x_tick_step = None;
+        fixed.y_tick_step = None;
+        fixed.equal_aspect = false;
+        equal_layout = PanelLayout::new(&fixed)?;
+        &equal_layout
+    } else {
+        layout
+    };
+    if below {
+        for (r, row) in rows.iter().enumerate() {
+            let y = r as i32 * LEGEND_ROW_PX + LEGEND_ROW_PX / 2;
+            for &(k, x) in row {
+                draw_mark(&strip, entries[k].1, x, y)?;
+                strip
+                    .draw(&Text::new(
+                        entries[k].0.clone(),
+                        (x + LEGEND_MARK_PX, y - 8),
+                        (FONT, 14),
+                    ))
+                    .map_err(plot_err)?;
+            }
+        }
+    }
+    let mut builder = ChartBuilder::on(&chart_area);
     builder
         .margin(8)
         .margin_right(16)
         .x_label_area_size(42)
         .y_label_area_size(64);
-    if !panel.title.is_empty() {
+    if !panel.title.is_empty() && !own_title {
         builder.caption(&panel.title, (FONT, 19));
     }
     let mut chart = builder
@@ -363,7 +567,18 @@ fn draw_panel<DB: DrawingBackend>(
                 .draw_series(std::iter::once(Polygon::new(poly, fill)))
                 .map_err(plot_err)?;
         }
-        if !band.name.is_empty() {
+        // The edges, so that the band survives greyscale print.
+        let edge = palette(band.colour).mix(0.6).stroke_width(1);
+        for bound in [&band.lower, &band.upper] {
+            let points: Vec<(f64, f64)> =
+                band.x.iter().copied().zip(bound.iter().copied()).collect();
+            for run in clipped_runs(&points, layout.x, layout.y) {
+                chart
+                    .draw_series(LineSeries::new(run, edge))
+                    .map_err(plot_err)?;
+            }
+        }
+        if !band.name.is_empty() && !below {
             any_legend = true;
             chart
                 .draw_series(std::iter::empty::<Polygon<(f64, f64)>>())
@@ -410,7 +625,7 @@ fn draw_panel<DB: DrawingBackend>(
                     .map_err(plot_err)?;
             }
         }
-        if series.name.is_empty() {
+        if series.name.is_empty() || below {
             continue;
         }
         any_legend = true;
@@ -450,6 +665,7 @@ fn draw_panel<DB: DrawingBackend>(
     }
 
     let position = match panel.legend {
+        LegendPosition::Below => return Ok(()),
         LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
         LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
         LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
