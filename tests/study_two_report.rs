@@ -221,6 +221,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     starts(&out, &report, &models);
     matching_shares(&out, &report, &models);
     other_criteria(&out, &report, &models);
+    side_by_side(&out, &report, &models);
     agreement(&out);
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -333,6 +334,101 @@ fn other_criteria(out: &Path, report: &str, models: &[&str]) {
                 );
             }
         }
+    }
+}
+
+/// The side-by-side section: one row per criterion and model with the best start's metabolic
+/// power; ACT10's transferred energies equal the energy-transfer section's; the per-muscle
+/// metabolic differences add up to each design's difference in muscle metabolic power × the
+/// revolution's duration.
+fn side_by_side(out: &Path, report: &str, models: &[&str]) {
+    let rows = table(
+        report,
+        "| criterion | model | metabolic power [W] | Δ vs standard |",
+    );
+    assert_eq!(rows.len(), 3 * models.len(), "{rows:?}");
+    let summary = |criterion: &str, m: &str| -> serde_json::Value {
+        let root = if criterion == "ACT10" {
+            out.to_path_buf()
+        } else {
+            out.join(criterion)
+        };
+        serde_json::from_str(
+            &std::fs::read_to_string(best_start(&root, m).join("summary.json")).unwrap(),
+        )
+        .unwrap()
+    };
+    let joints = table(report, "| model | joint | joint power net");
+    for criterion in ["ACT10", "STRESS10", "ENERGY"] {
+        for m in models {
+            let row = rows
+                .iter()
+                .find(|r| r[0] == criterion && r[1] == *m)
+                .unwrap_or_else(|| panic!("row {criterion} {m}"));
+            let s = summary(criterion, m);
+            assert_eq!(
+                row[2],
+                format!("{:.1}", s["metabolic_power_w"].as_f64().unwrap()),
+                "{criterion} {m}"
+            );
+            if criterion == "ACT10" {
+                // The same integrals, at 0.01 J there and 0.1 J here.
+                let cells: Vec<f64> = row[6].split(" / ").map(|c| c.parse().unwrap()).collect();
+                assert_eq!(cells.len(), 3, "{}", row[6]);
+                for (j, got) in ["hip", "knee", "ankle"].iter().zip(cells) {
+                    let r = joints
+                        .iter()
+                        .find(|r| r[0] == *m && r[1] == *j)
+                        .unwrap_or_else(|| panic!("joint row {m} {j}"));
+                    let v: f64 = r[6].parse().unwrap();
+                    assert!((got - v).abs() <= 0.0501, "{m} {j}: {got} vs {v}");
+                }
+            }
+        }
+    }
+    let diffs = table(report, "| muscle | rect10 ACT10 |");
+    let head = report
+        .lines()
+        .find(|l| l.starts_with("| muscle | rect10 ACT10 |"))
+        .unwrap();
+    let columns: Vec<String> = head
+        .split('|')
+        .map(|c| c.trim().to_string())
+        .filter(|c| !c.is_empty())
+        .collect();
+    let total = diffs
+        .iter()
+        .find(|r| r[0] == "**total**")
+        .expect("total row");
+    for (k, col) in columns.iter().enumerate().skip(1) {
+        let (design, criterion) = col.split_once(' ').unwrap();
+        let s = summary(criterion, design);
+        let b = summary(criterion, models[0]);
+        // The revolution lasts 60 / 80 rpm = 0.75 s (the mesh's fixed period).
+        let period = s["revolution"]["duration_s"].as_f64().unwrap();
+        assert!((period - 0.75).abs() < 1e-12, "{period}");
+        let want = (s["revolution"]["muscle_metabolic_power_w"]
+            .as_f64()
+            .unwrap()
+            - b["revolution"]["muscle_metabolic_power_w"]
+                .as_f64()
+                .unwrap())
+            * period;
+        let got: f64 = total[k].trim_matches('*').parse().unwrap();
+        // The table rounds to 0.1 J.
+        assert!(
+            (got - want).abs() <= 0.051,
+            "{col}: total {got} J against {want} J"
+        );
+        let sum: f64 = diffs
+            .iter()
+            .filter(|r| !r[0].starts_with("**") && r[0] != "largest two")
+            .map(|r| r[k].parse::<f64>().unwrap_or(0.0))
+            .sum();
+        assert!(
+            (sum - got).abs() <= 0.05 * diffs.len() as f64,
+            "{col}: rows {sum} vs total {got}"
+        );
     }
 }
 

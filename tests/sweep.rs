@@ -100,6 +100,14 @@ fn parallel_and_serial_sweeps_agree() {
     assert_eq!(ids, job_ids(&b));
     for id in &ids {
         assert_eq!(solution_points(&a, id), solution_points(&b, id), "{id}");
+        // Byte for byte, once each directory's own path (in the recorded model path) is
+        // taken out.
+        let bytes = |d: &Path| {
+            std::fs::read_to_string(d.join("jobs").join(id).join("solution.json"))
+                .unwrap()
+                .replace(&d.display().to_string(), "DIR")
+        };
+        assert_eq!(bytes(&a), bytes(&b), "{id}");
     }
     let (ta, tb) = (table_without_seconds(&a), table_without_seconds(&b));
     assert_eq!(ta, tb);

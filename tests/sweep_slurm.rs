@@ -129,6 +129,14 @@ fn slurm_and_local_sweeps_agree() {
         let (a, b) = (read(&slurm), read(&local));
         assert_eq!(a["points"], b["points"], "{name:?}");
         assert_eq!(a["multipliers"], b["multipliers"], "{name:?}");
+        // Byte for byte, once each directory's own path (in the recorded model path) is
+        // taken out.
+        let bytes = |d: &Path| {
+            std::fs::read_to_string(d.join("jobs").join(&name).join("solution.json"))
+                .unwrap()
+                .replace(&d.display().to_string(), "DIR")
+        };
+        assert_eq!(bytes(&slurm), bytes(&local), "{name:?}");
     }
     // Submitting again has nothing to do.
     let out = pedalopt_ok([

@@ -609,6 +609,11 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         let _ = writeln!(md);
     }
     per_muscle_comparison(&mut md, &runs, &muscle_lists);
+    if !others.is_empty() {
+        let mut criteria: Vec<(&str, &[StudyRun])> = vec![("ACT10", &runs[..])];
+        criteria.extend(others.iter().map(|c| (c.label.as_str(), &c.runs[..])));
+        md.push_str(&analyses_side_by_side(&criteria, &systems, &muscle_lists)?);
+    }
     seed_muscle_section(&mut md, &runs, seed);
     rmsd_section(&mut md, &runs);
     // Biarticular muscles.
@@ -1034,7 +1039,7 @@ fn other_criteria_section(others: &[OtherCriterion], starts: usize) -> String {
     );
     let _ = writeln!(
         md,
-        "The seed compared the designs under ACT10 only. Here every model is also solved under {} from the same {starts} start{} as ACT10 (`<criterion>/<model>/`, `starts.json` in each); the best converged start is the row, and the verdict follows the same rule (a difference beyond {DETECTABLE_FACTOR} × the two models' summed spreads of metabolic power). The realism gate and the analyses below are ACT10's.\n",
+        "The seed compared the designs under ACT10 only. Here every model is also solved under {} from the same {starts} start{} as ACT10 (`<criterion>/<model>/`, `starts.json` in each); the best converged start is the row, and the verdict follows the same rule (a difference beyond {DETECTABLE_FACTOR} × the two models' summed spreads of metabolic power). The realism gate and the detailed analyses below are ACT10's; the section \"The seed's analyses … side by side\" sets every criterion's next to each other.\n",
         labels.join(" and "),
         if starts == 1 { "" } else { "s" }
     );
@@ -1263,6 +1268,198 @@ fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec
         }
         let _ = writeln!(md);
     }
+}
+
+/// The seed's analyses under every criterion of the study, side by side (issue: ACT10, the
+/// seed's, with STRESS10 and ENERGY): per criterion and model the metabolic difference, force
+/// effectiveness, negative CE work, the joint-level energy transfer
+/// ([`super::energy_transfer::Transfer`]) and the standard model's biarticular muscles'
+/// matching-torque shares; then where each design's metabolic difference sits, muscle by
+/// muscle (both legs), and the two muscles that account for most of it.
+fn analyses_side_by_side(
+    criteria: &[(&str, &[StudyRun])],
+    systems: &[crate::system::System],
+    muscle_lists: &[Vec<String>],
+) -> Result<String, StudyError> {
+    let mut md = String::new();
+    let labels: Vec<&str> = criteria.iter().map(|(l, _)| *l).collect();
+    let _ = writeln!(
+        md,
+        "## The seed's analyses under {}, side by side
+",
+        labels.join(", ")
+    );
+    let _ = writeln!(
+        md,
+        "Each criterion's best start per model (the rows of the metabolic tables above). Transferred energy at a joint: the muscles' power at the joint minus their summed MTU power, integrated over the revolution (right leg; the definition of the energy-transfer section below). Matching shares are the standard model's biarticular muscles' (right leg): of their active time over the seed's window, and of the whole cycle with matching net moments.\n"
+    );
+    let biarticular: Vec<String> = ["RECT", "HAMS", "GAST"]
+        .iter()
+        .filter(|m| {
+            muscle_lists
+                .first()
+                .is_some_and(|l| l.iter().any(|n| n == *m))
+        })
+        .map(|m| m.to_string())
+        .collect();
+    let mut cols: Vec<String> = [
+        "criterion",
+        "model",
+        "metabolic power [W]",
+        "Δ vs standard",
+        "force effectiveness R / L",
+        "negative CE work per leg [J]",
+        "transferred hip / knee / ankle [J]",
+    ]
+    .map(String::from)
+    .to_vec();
+    for m in &biarticular {
+        cols.push(format!("{m} matching: active / cycle"));
+    }
+    let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
+    let _ = writeln!(md, "{}", header(&refs));
+    for (label, runs) in criteria {
+        let Some(base) = runs.first() else { continue };
+        for (r, sys) in runs.iter().zip(systems) {
+            let s = &r.summary;
+            let v = &s.revolution;
+            let t = super::energy_transfer::Transfer::from_run(sys, &r.label, &r.out_dir)?;
+            let tr: Vec<String> = ["hip", "knee", "ankle"]
+                .iter()
+                .map(|j| format!("{:+.1}", t.integral(&format!("{j}_transferred_power_w")).2))
+                .collect();
+            let mut cells = vec![
+                label.to_string(),
+                r.label.clone(),
+                format!("{:.1}", s.metabolic_power_w),
+                if r.label == base.label {
+                    "–".to_string()
+                } else {
+                    format!(
+                        "{:+.1} %",
+                        100.0 * (s.metabolic_power_w - base.summary.metabolic_power_w)
+                            / base.summary.metabolic_power_w
+                    )
+                },
+                format!(
+                    "{:.1} / {:.1} %",
+                    100.0 * v.force_effectiveness[0],
+                    100.0 * v.force_effectiveness[1]
+                ),
+                format!("{:.1}", v.total_negative_ce_work_j / 2.0),
+                tr.join(" / "),
+            ];
+            for m in &biarticular {
+                cells.push(match v.muscles.get(&format!("{m}_r")) {
+                    Some(ms) => format!(
+                        "{} / {}",
+                        ms.matching_torque_share_excitation_window
+                            .map_or("–".into(), |x| format!("{:.0} %", 100.0 * x)),
+                        ms.matching_net_moments_cycle_share
+                            .map_or("–".into(), |x| format!("{:.0} %", 100.0 * x))
+                    ),
+                    None => "(split)".to_string(),
+                });
+            }
+            let _ = writeln!(md, "{}", row(&cells));
+        }
+    }
+    let _ = writeln!(md);
+    // Where the metabolic difference sits.
+    let Some(base_names) = muscle_lists.first() else {
+        return Ok(md);
+    };
+    let energy = |r: &StudyRun, names: &[String]| -> Option<f64> {
+        let mut e = 0.0;
+        let mut found = false;
+        for n in names {
+            for leg in ["_r", "_l"] {
+                if let Some(m) = r.summary.revolution.muscles.get(&format!("{n}{leg}")) {
+                    e += m.metabolic_energy_j;
+                    found = true;
+                }
+            }
+        }
+        found.then_some(e)
+    };
+    let members = |names: &[String], muscle: &str| -> Vec<String> {
+        names
+            .iter()
+            .filter(|n| *n == muscle || n.starts_with(&format!("{muscle}_")))
+            .cloned()
+            .collect()
+    };
+    let _ = writeln!(
+        md,
+        "### Where the metabolic difference sits (both legs, J per revolution)
+"
+    );
+    let _ = writeln!(
+        md,
+        "Each cell: the design's muscle metabolic energy minus the standard model's under the same criterion (a split muscle's pair summed in its row). The last rows: the total muscle difference, and the two muscles with the largest differences and their share of the total.\n"
+    );
+    let mut cols = vec!["muscle".to_string()];
+    for (label, runs) in criteria {
+        for r in runs.iter().skip(1) {
+            cols.push(format!("{} {label}", r.label));
+        }
+    }
+    let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
+    let _ = writeln!(md, "{}", header(&refs));
+    let mut per_column: Vec<Vec<(String, f64)>> = Vec::new();
+    for (_, runs) in criteria {
+        let Some(base) = runs.first() else { continue };
+        for (r, names) in runs.iter().zip(muscle_lists).skip(1) {
+            per_column.push(
+                base_names
+                    .iter()
+                    .filter_map(|m| {
+                        let d =
+                            energy(r, &members(names, m))? - energy(base, std::slice::from_ref(m))?;
+                        Some((m.clone(), d))
+                    })
+                    .collect(),
+            );
+        }
+    }
+    for m in base_names {
+        let mut cells = vec![m.clone()];
+        for col in &per_column {
+            cells.push(
+                col.iter()
+                    .find(|(n, _)| n == m)
+                    .map_or("–".into(), |(_, d)| format!("{d:+.1}")),
+            );
+        }
+        let _ = writeln!(md, "{}", row(&cells));
+    }
+    let mut total = vec!["**total**".to_string()];
+    let mut top = vec!["largest two".to_string()];
+    for col in &per_column {
+        let sum: f64 = col.iter().map(|(_, d)| d).sum();
+        total.push(format!("**{sum:+.1}**"));
+        let mut sorted = col.clone();
+        sorted.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        let two: f64 = sorted.iter().take(2).map(|(_, d)| d).sum();
+        top.push(format!(
+            "{} ({:.0} % of the total)",
+            sorted
+                .iter()
+                .take(2)
+                .map(|(n, d)| format!("{n} {d:+.1}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if sum.abs() > 1e-9 {
+                100.0 * two / sum
+            } else {
+                f64::NAN
+            }
+        ));
+    }
+    let _ = writeln!(md, "{}", row(&total));
+    let _ = writeln!(md, "{}", row(&top));
+    let _ = writeln!(md);
+    Ok(md)
 }
 
 /// Each model's RMSD against the tracking reference (between-subject SD units), channel by
