@@ -57,6 +57,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Energy transfer over the cycle"));
+    assert!(report.contains("## Annealing arm\n\nNot run (`--anneal-evaluations 0`"));
     let joints_table = table(&report, "| model | joint | joint power net");
     let muscles_table = table(&report, "| model | muscle | a / b |");
     assert_eq!(joints_table.len(), 3 * models.len());
@@ -241,6 +242,10 @@ fn agreement(first: &Path) {
         "2",
         "--other-criteria",
         "none",
+        "--anneal-evaluations",
+        "1",
+        "--anneal-max-evaluations",
+        "2",
         "--compare-with",
         first.to_str().unwrap(),
         "--out",
@@ -248,6 +253,7 @@ fn agreement(first: &Path) {
     ]);
     let report = std::fs::read_to_string(second.join("report.md")).unwrap();
     assert!(!report.contains("## The designs under other criteria"));
+    annealing_arm(&second, &report);
     let rows = table(
         &report,
         "| design | this study | the other study | same conclusion |",
@@ -288,6 +294,55 @@ fn agreement(first: &Path) {
     assert_eq!(bad.status.code(), Some(2), "{}", support::cli::stderr(&bad));
     assert!(support::cli::stderr(&bad).contains("--compare-with /nonexistent-study"));
     assert!(!second.exists());
+}
+
+/// The annealing arm (two seeds per model from 1 evaluation per run, doubled once at most):
+/// every row's numbers are its runs' `summary.json`, the agreement column follows from them,
+/// a model gets a second budget exactly when the first disagreed, and designs are compared
+/// only where both models' seeds agree.
+fn annealing_arm(out: &Path, report: &str) {
+    let rows = table(report, "| model | evaluations per run | seed A");
+    let models = ["standard", "rect10", "hams10", "gast10"];
+    let metabolic = |m: &str, e: &str, seed: u64| -> f64 {
+        let dir = out.join("anneal").join(m).join(format!("e{e}-s{seed}"));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        s["metabolic_power_w"].as_f64().unwrap()
+    };
+    let mut agreed = Vec::new();
+    for m in models {
+        let mine: Vec<&Vec<String>> = rows.iter().filter(|r| r[0] == m).collect();
+        assert!(!mine.is_empty() && mine.len() <= 2, "{m}: {mine:?}");
+        for (k, r) in mine.iter().enumerate() {
+            assert_eq!(r[1], ["1", "2"][k], "{m}");
+            let (a, b) = (metabolic(m, &r[1], 1), metabolic(m, &r[1], 2));
+            assert!(r[2].contains(&format!("{a:.1}")), "{m}: {} vs {a}", r[2]);
+            assert!(r[3].contains(&format!("{b:.1}")), "{m}: {} vs {b}", r[3]);
+            let d = (a - b).abs() / a.min(b);
+            assert_eq!(r[4], format!("{:.2} %", 100.0 * d));
+            let met = !r[2].ends_with("NOT met") && !r[3].ends_with("NOT met");
+            let agree = met && d <= 0.01;
+            assert_eq!(r[5], if agree { "yes" } else { "no" }, "{r:?}");
+            // A second budget follows a disagreement, and only then.
+            if k == 0 {
+                assert_eq!(mine.len() == 2, !agree, "{m}");
+            }
+        }
+        agreed.push(mine.last().unwrap()[5] == "yes");
+    }
+    let verdicts = table(
+        report,
+        "| model | mean metabolic power [W] | Δ vs standard | verdict |",
+    );
+    assert_eq!(verdicts.len(), 4);
+    for (k, r) in verdicts.iter().enumerate().skip(1) {
+        assert_eq!(
+            r[3].starts_with("not compared"),
+            !(agreed[0] && agreed[k]),
+            "{r:?}"
+        );
+    }
 }
 
 /// STRESS10 and ENERGY (the default other criteria) on every model from five starts each: one
@@ -422,7 +477,7 @@ fn side_by_side(out: &Path, report: &str, models: &[&str]) {
         );
         let sum: f64 = diffs
             .iter()
-            .filter(|r| !r[0].starts_with("**") && r[0] != "largest two")
+            .filter(|r| !r[0].starts_with("**") && r[0] != "largest two" && !r[0].starts_with("Σ"))
             .map(|r| r[k].parse::<f64>().unwrap_or(0.0))
             .sum();
         assert!(

@@ -21,9 +21,19 @@ pub struct StudyArgs {
     /// `hams10.toml`, `gast10.toml`). Default: the shipped models/standard.toml.
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Study one: annealing evaluations per run of the multi-start protocol (0 skips it).
-    #[arg(long, default_value_t = 150)]
-    pub anneal_evaluations: u64,
+    /// Annealing evaluations per run of the seed's multi-start protocol (0 skips it). Study
+    /// one: the ACT10 cross-check (default 150). Study two: the annealing arm's starting
+    /// budget on every model with two seeds, doubled until they agree within 1 % (default 0:
+    /// not run).
+    #[arg(long)]
+    pub anneal_evaluations: Option<u64>,
+    /// Study two: the largest annealing budget per run the arm may double to (default 4 ×
+    /// --anneal-evaluations).
+    #[arg(long)]
+    pub anneal_max_evaluations: Option<u64>,
+    /// Study two: the annealing arm's two seeds (default 1,2).
+    #[arg(long, value_delimiter = ',')]
+    pub anneal_seeds: Option<Vec<u64>>,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Study two: folder with standard.toml, rect10.toml, hams10.toml, gast10.toml (instead
@@ -132,6 +142,47 @@ pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
     Ok(0)
 }
 
+/// Study Two's annealing arm from `--anneal-evaluations` (0 or absent: none),
+/// `--anneal-max-evaluations` (default 4 × the start, at least the start) and `--anneal-seeds`.
+pub fn anneal_arm(args: &StudyArgs) -> Result<Option<study_two::AnnealArm>, String> {
+    let evaluations = args.anneal_evaluations.unwrap_or(0);
+    if evaluations == 0 {
+        if args.anneal_max_evaluations.is_some() || args.anneal_seeds.is_some() {
+            return Err(
+                "--anneal-max-evaluations and --anneal-seeds need --anneal-evaluations N (N ≥ 1)"
+                    .into(),
+            );
+        }
+        return Ok(None);
+    }
+    let max_evaluations = args
+        .anneal_max_evaluations
+        .unwrap_or(evaluations.saturating_mul(4));
+    if max_evaluations < evaluations {
+        return Err(format!(
+            "--anneal-max-evaluations {max_evaluations} is below --anneal-evaluations {evaluations}"
+        ));
+    }
+    let seeds = match args.anneal_seeds.as_deref() {
+        None => [1, 2],
+        Some([a, b]) if a != b => [*a, *b],
+        Some([a, _]) => {
+            return Err(format!("--anneal-seeds {a},{a}: give two different seeds"));
+        }
+        Some(other) => {
+            return Err(format!(
+                "--anneal-seeds: give two seeds, not {}",
+                other.len()
+            ));
+        }
+    };
+    Ok(Some(study_two::AnnealArm {
+        evaluations,
+        max_evaluations,
+        seeds,
+    }))
+}
+
 /// Study Two's other criteria from `--other-criteria` (default STRESS10 and ENERGY): each a
 /// built-in name, STRESS and ACT with their exponent appended (`STRESS10`, `ACT3`); `none`
 /// for none.
@@ -231,9 +282,11 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
             if args.other_criteria.is_some()
                 || args.models_dir.is_some()
                 || args.compare_with.is_some()
+                || args.anneal_max_evaluations.is_some()
+                || args.anneal_seeds.is_some()
             {
                 return Err(
-                    "--other-criteria, --models-dir and --compare-with apply to study two only"
+                    "--other-criteria, --models-dir, --compare-with, --anneal-max-evaluations and --anneal-seeds apply to study two only"
                         .into(),
                 );
             }
@@ -245,7 +298,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 model,
                 out: args.out.clone(),
                 nodes: args.nodes,
-                anneal_evaluations: args.anneal_evaluations,
+                anneal_evaluations: args.anneal_evaluations.unwrap_or(150),
                 seed: args.seed,
                 force: args.force,
                 workers,
@@ -285,6 +338,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 seed: args.seed,
                 other_criteria: other_criteria(args.other_criteria.as_deref())?,
                 compare_with: args.compare_with.clone(),
+                anneal: anneal_arm(args)?,
             })?)
         }
         other => Err(format!("unknown study {other:?} (one or two)")),
@@ -294,6 +348,40 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
 #[cfg(test)]
 mod tests {
     use super::study_two_models;
+
+    #[test]
+    fn the_annealing_arm_options_are_checked() {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            study: super::StudyArgs,
+        }
+        let arm = |line: &str| {
+            let cli = Cli::try_parse_from(format!("study two --out x {line}").split_whitespace())
+                .unwrap();
+            super::anneal_arm(&cli.study)
+        };
+        assert_eq!(arm("").unwrap(), None);
+        assert_eq!(arm("--anneal-evaluations 0").unwrap(), None);
+        let a = arm("--anneal-evaluations 100").unwrap().unwrap();
+        assert_eq!(
+            (a.evaluations, a.max_evaluations, a.seeds),
+            (100, 400, [1, 2])
+        );
+        let a = arm("--anneal-evaluations 50 --anneal-max-evaluations 50 --anneal-seeds 7,9")
+            .unwrap()
+            .unwrap();
+        assert_eq!((a.max_evaluations, a.seeds), (50, [7, 9]));
+        let e = arm("--anneal-evaluations 50 --anneal-seeds 3,3").unwrap_err();
+        assert!(e.contains("two different seeds"), "{e}");
+        let e = arm("--anneal-evaluations 50 --anneal-max-evaluations 10").unwrap_err();
+        assert!(e.contains("below"), "{e}");
+        let e = arm("--anneal-evaluations 5 --anneal-seeds 1,2,3").unwrap_err();
+        assert!(e.contains("give two seeds, not 3"), "{e}");
+        let e = arm("--anneal-seeds 1,2").unwrap_err();
+        assert!(e.contains("need --anneal-evaluations"), "{e}");
+    }
 
     #[test]
     fn other_criteria_are_parsed_and_bad_names_refused() {

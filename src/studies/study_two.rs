@@ -33,6 +33,255 @@ pub struct StudyTwoOptions {
     /// A finished Study Two (another base model's) whose ACT10 verdicts this report sets beside
     /// its own, design by design.
     pub compare_with: Option<PathBuf>,
+    /// The annealing arm (the seed's method on every model with two seeds, the budget doubled
+    /// until they agree); `None` skips it.
+    pub anneal: Option<AnnealArm>,
+}
+
+/// The annealing arm of Study Two: block-excitation shooting + simulated annealing of ACT10
+/// (`pedalopt anneal`, the seed's multi-start protocol) on every model with two seeds, from
+/// `evaluations` per run, doubled while the two seeds' whole-body metabolic powers differ by
+/// more than [`ANNEAL_AGREEMENT`] and the budget stays within `max_evaluations`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnnealArm {
+    pub evaluations: u64,
+    pub max_evaluations: u64,
+    pub seeds: [u64; 2],
+}
+
+/// Two annealing seeds agree when their metabolic powers differ by at most this fraction (the
+/// issue's 1 %).
+pub const ANNEAL_AGREEMENT: f64 = 0.01;
+
+/// One annealing run of the arm, read from its files.
+#[derive(Debug, Clone)]
+struct AnnealRun {
+    seed: u64,
+    objective: f64,
+    metabolic_w: f64,
+    task_met: bool,
+}
+
+/// One budget of one model: both seeds' runs.
+#[derive(Debug, Clone)]
+struct AnnealAttempt {
+    evaluations: u64,
+    runs: [AnnealRun; 2],
+}
+
+impl AnnealAttempt {
+    /// |P_a − P_b| / min(P_a, P_b).
+    fn disagreement(&self) -> f64 {
+        let (a, b) = (self.runs[0].metabolic_w, self.runs[1].metabolic_w);
+        (a - b).abs() / a.min(b)
+    }
+
+    /// Both seeds pedal the task (a run that misses it is no pedaling solution) and their
+    /// metabolic powers agree within [`ANNEAL_AGREEMENT`].
+    fn agrees(&self) -> bool {
+        self.runs.iter().all(|r| r.task_met) && self.disagreement() <= ANNEAL_AGREEMENT
+    }
+
+    fn mean_w(&self) -> f64 {
+        0.5 * (self.runs[0].metabolic_w + self.runs[1].metabolic_w)
+    }
+
+    fn spread_w(&self) -> f64 {
+        (self.runs[0].metabolic_w - self.runs[1].metabolic_w).abs()
+    }
+}
+
+/// Run the annealing arm for every model into `work/anneal/<model>/e<budget>-s<seed>/`.
+fn annealing_arm(
+    o: &StudyTwoOptions,
+    arm: &AnnealArm,
+    work: &Path,
+) -> Result<Vec<Vec<AnnealAttempt>>, StudyError> {
+    let mut out = Vec::new();
+    for (label, path) in &o.models {
+        let mut attempts = Vec::new();
+        let mut budget = arm.evaluations.max(1);
+        loop {
+            let mut runs = Vec::new();
+            for &seed in &arm.seeds {
+                let dir = work
+                    .join("anneal")
+                    .join(label)
+                    .join(format!("e{budget}-s{seed}"));
+                eprintln!(
+                    "study two: annealing {label}, seed {seed}, {budget} evaluations per run"
+                );
+                let args = crate::commands::anneal::AnnealArgs {
+                    model: path.clone(),
+                    criterion: "ACT".into(),
+                    exponent: Some(10.0),
+                    seed,
+                    budget: Some(budget.to_string()),
+                    config: None,
+                    start: None,
+                    resume: None,
+                    out: dir.clone(),
+                    reference: None,
+                    threads: None,
+                    quiet: true,
+                    force: false,
+                };
+                crate::commands::anneal::run(&args).map_err(StudyError::Command)?;
+                let s: crate::commands::solve::SolveSummary =
+                    crate::io::json::read_json(dir.join("summary.json"))?;
+                let a: serde_json::Value = crate::io::json::read_json(dir.join("anneal.json"))?;
+                runs.push(AnnealRun {
+                    seed,
+                    objective: s.objective,
+                    metabolic_w: s.metabolic_power_w,
+                    task_met: a["task_met"].as_bool() == Some(true),
+                });
+            }
+            let attempt = AnnealAttempt {
+                evaluations: budget,
+                runs: [runs[0].clone(), runs[1].clone()],
+            };
+            let done = attempt.agrees() || budget.saturating_mul(2) > arm.max_evaluations;
+            attempts.push(attempt);
+            if done {
+                break;
+            }
+            budget *= 2;
+        }
+        out.push(attempts);
+    }
+    Ok(out)
+}
+
+/// The report section of the annealing arm.
+fn annealing_section(
+    o: &StudyTwoOptions,
+    arm: &AnnealArm,
+    attempts: &[Vec<AnnealAttempt>],
+) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Annealing arm: the seed's method with two seeds
+"
+    );
+    let _ = writeln!(
+        md,
+        "ACT10 by forward shooting of block excitations and simulated annealing (`pedalopt anneal`, the seed's protocol: 4 guesses × 2 runs + 2 refinement runs per seed), seeds {} and {}, from {} evaluations per run, the budget doubled while the two seeds do not agree — both must meet the task (80 rpm ± 1 %, 200 W, the crank back at top dead centre) and their whole-body metabolic powers must differ by at most {:.0} % — up to {} evaluations per run (`--anneal-evaluations`, `--anneal-max-evaluations`). Results in `anneal/<model>/e<evaluations>-s<seed>/`. Two seeds that agree have found the same block pattern, not necessarily the optimum: the collocation optima above are continuous excitations and reach lower criterion values.\n",
+        arm.seeds[0],
+        arm.seeds[1],
+        arm.evaluations,
+        100.0 * ANNEAL_AGREEMENT,
+        arm.max_evaluations
+    );
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&[
+            "model",
+            "evaluations per run",
+            "seed A: (seed) objective / metabolic power [W] / task",
+            "seed B: (seed) objective / metabolic power [W] / task",
+            "difference",
+            "agree (within 1 %, both meet the task)"
+        ])
+    );
+    let cell = |r: &AnnealRun| {
+        format!(
+            "({}) {:.4} / {:.1} / {}",
+            r.seed,
+            r.objective,
+            r.metabolic_w,
+            if r.task_met { "met" } else { "NOT met" }
+        )
+    };
+    for ((label, _), model) in o.models.iter().zip(attempts) {
+        for a in model {
+            let _ = writeln!(
+                md,
+                "{}",
+                row(&[
+                    label.clone(),
+                    a.evaluations.to_string(),
+                    cell(&a.runs[0]),
+                    cell(&a.runs[1]),
+                    format!("{:.2} %", 100.0 * a.disagreement()),
+                    if a.agrees() { "yes" } else { "no" }.to_string(),
+                ])
+            );
+        }
+    }
+    let last = |k: usize| attempts[k].last().expect("at least one attempt");
+    let converged: Vec<bool> = (0..attempts.len()).map(|k| last(k).agrees()).collect();
+    let _ = writeln!(md);
+    for ((label, _), (k, ok)) in o.models.iter().zip(converged.iter().enumerate()) {
+        let a = last(k);
+        let _ = writeln!(
+            md,
+            "- {label}: {}",
+            if *ok {
+                format!(
+                    "the seeds agree at {} evaluations per run ({:.2} % apart, mean {:.1} W)",
+                    a.evaluations,
+                    100.0 * a.disagreement(),
+                    a.mean_w()
+                )
+            } else {
+                format!(
+                    "the annealing arm could not converge: at {} evaluations per run, the largest budget allowed, the seeds differ by {:.2} %{}",
+                    a.evaluations,
+                    100.0 * a.disagreement(),
+                    if a.runs.iter().all(|r| r.task_met) {
+                        ""
+                    } else {
+                        " and not both meet the task"
+                    }
+                )
+            }
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nDesigns against the standard model by annealing (mean of the two seeds; detectable beyond {DETECTABLE_FACTOR} × the two models' seed spreads, as for the collocation starts):\n"
+    );
+    let _ = writeln!(
+        md,
+        "{}",
+        header(&[
+            "model",
+            "mean metabolic power [W]",
+            "Δ vs standard",
+            "verdict"
+        ])
+    );
+    for ((label, _), (k, ok)) in o.models.iter().zip(converged.iter().enumerate()) {
+        let a = last(k);
+        let base = last(0);
+        let delta = a.mean_w() - base.mean_w();
+        let verdict = if k == 0 {
+            "–".to_string()
+        } else if !(converged[0] && *ok) {
+            "not compared (annealing did not converge on both models)".to_string()
+        } else {
+            detectable(delta, base.spread_w(), a.spread_w(), true)
+        };
+        let _ = writeln!(
+            md,
+            "{}",
+            row(&[
+                label.clone(),
+                format!("{:.1}", a.mean_w()),
+                if k == 0 {
+                    "–".into()
+                } else {
+                    format!("{:+.1} %", 100.0 * delta / base.mean_w())
+                },
+                verdict,
+            ])
+        );
+    }
+    let _ = writeln!(md);
+    md
 }
 
 /// One model's ACT10 result in a Study Two directory: the best start's metabolic power, the
@@ -316,6 +565,10 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         run_jobs(&more, &o.workers)?;
     }
     let (starts_files, runs) = best_of_starts(&o.models, &plans, &work)?;
+    let anneal_attempts = match &o.anneal {
+        Some(arm) => Some(annealing_arm(o, arm, &work)?),
+        None => None,
+    };
     let mut others = Vec::new();
     for (preset, exponent, label) in &o.other_criteria {
         others.push(solve_other_criterion(
@@ -454,6 +707,15 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         ie.page()
     );
     md.push_str(&starts_section(&starts_files, o.starts, o.seed));
+    match (&o.anneal, &anneal_attempts) {
+        (Some(arm), Some(a)) => md.push_str(&annealing_section(o, arm, a)),
+        _ => {
+            let _ = writeln!(
+                md,
+                "## Annealing arm\n\nNot run (`--anneal-evaluations 0`, the default for Study Two: two seeds on four models at the seed's 2,000 evaluations per run take hours). `--anneal-evaluations N` runs it.\n"
+            );
+        }
+    }
     if !others.is_empty() {
         md.push_str(&other_criteria_section(&others, o.starts));
     }
@@ -1194,31 +1456,8 @@ fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec
     let (Some(base), Some(base_names)) = (runs.first(), muscle_lists.first()) else {
         return;
     };
-    // Both legs' (metabolic energy, CE work +, −, net) summed over the given muscles; `None`
-    // when the model has none of them.
-    let both_legs = |r: &StudyRun, names: &[String]| -> Option<[f64; 4]> {
-        let mut out = [0.0; 4];
-        let mut found = false;
-        for n in names {
-            for leg in ["_r", "_l"] {
-                if let Some(m) = r.summary.revolution.muscles.get(&format!("{n}{leg}")) {
-                    found = true;
-                    out[0] += m.metabolic_energy_j;
-                    out[1] += m.ce_work_j.positive;
-                    out[2] += m.ce_work_j.negative;
-                    out[3] += m.ce_work_j.net;
-                }
-            }
-        }
-        found.then_some(out)
-    };
-    let members = |names: &[String], muscle: &str| -> Vec<String> {
-        names
-            .iter()
-            .filter(|n| *n == muscle || n.starts_with(&format!("{muscle}_")))
-            .cloned()
-            .collect()
-    };
+    let both_legs = both_legs_energetics;
+    let members = split_members;
     let _ = writeln!(
         md,
         "## Per-muscle metabolic energy and CE work against the standard model (both legs, J per revolution)\n"
@@ -1268,6 +1507,35 @@ fn per_muscle_comparison(md: &mut String, runs: &[StudyRun], muscle_lists: &[Vec
         }
         let _ = writeln!(md);
     }
+}
+
+/// Both legs' (metabolic energy, CE work +, −, net) [J per revolution] summed over the named
+/// muscles; `None` when the run's model has none of them.
+fn both_legs_energetics(r: &StudyRun, names: &[String]) -> Option<[f64; 4]> {
+    let mut out = [0.0; 4];
+    let mut found = false;
+    for n in names {
+        for leg in ["_r", "_l"] {
+            if let Some(m) = r.summary.revolution.muscles.get(&format!("{n}{leg}")) {
+                found = true;
+                out[0] += m.metabolic_energy_j;
+                out[1] += m.ce_work_j.positive;
+                out[2] += m.ce_work_j.negative;
+                out[3] += m.ce_work_j.net;
+            }
+        }
+    }
+    found.then_some(out)
+}
+
+/// The muscles of `names` that stand for the standard model's `muscle`: itself, or the pair a
+/// split made of it (`RECT_HIP`, `RECT_KNEE` for `RECT`).
+fn split_members(names: &[String], muscle: &str) -> Vec<String> {
+    names
+        .iter()
+        .filter(|n| *n == muscle || n.starts_with(&format!("{muscle}_")))
+        .cloned()
+        .collect()
 }
 
 /// The seed's analyses under every criterion of the study, side by side (issue: ACT10, the
@@ -1369,26 +1637,8 @@ fn analyses_side_by_side(
     let Some(base_names) = muscle_lists.first() else {
         return Ok(md);
     };
-    let energy = |r: &StudyRun, names: &[String]| -> Option<f64> {
-        let mut e = 0.0;
-        let mut found = false;
-        for n in names {
-            for leg in ["_r", "_l"] {
-                if let Some(m) = r.summary.revolution.muscles.get(&format!("{n}{leg}")) {
-                    e += m.metabolic_energy_j;
-                    found = true;
-                }
-            }
-        }
-        found.then_some(e)
-    };
-    let members = |names: &[String], muscle: &str| -> Vec<String> {
-        names
-            .iter()
-            .filter(|n| *n == muscle || n.starts_with(&format!("{muscle}_")))
-            .cloned()
-            .collect()
-    };
+    let energy = |r: &StudyRun, names: &[String]| both_legs_energetics(r, names).map(|v| v[0]);
+    let members = split_members;
     let _ = writeln!(
         md,
         "### Where the metabolic difference sits (both legs, J per revolution)
@@ -1396,7 +1646,7 @@ fn analyses_side_by_side(
     );
     let _ = writeln!(
         md,
-        "Each cell: the design's muscle metabolic energy minus the standard model's under the same criterion (a split muscle's pair summed in its row). The last rows: the total muscle difference, and the two muscles with the largest differences and their share of the total.\n"
+        "Each cell: the design's muscle metabolic energy minus the standard model's under the same criterion (a split muscle's pair summed in its row). The last rows: the total (net) muscle difference, the sum of the absolute differences (how much the design redistributes between muscles; far above the net total, the muscles' changes largely cancel), and the two muscles with the largest differences.\n"
     );
     let mut cols = vec!["muscle".to_string()];
     for (label, runs) in criteria {
@@ -1434,29 +1684,28 @@ fn analyses_side_by_side(
         let _ = writeln!(md, "{}", row(&cells));
     }
     let mut total = vec!["**total**".to_string()];
+    let mut gross = vec!["Σ of the absolute differences".to_string()];
     let mut top = vec!["largest two".to_string()];
     for col in &per_column {
         let sum: f64 = col.iter().map(|(_, d)| d).sum();
         total.push(format!("**{sum:+.1}**"));
+        gross.push(format!(
+            "{:.1}",
+            col.iter().map(|(_, d)| d.abs()).sum::<f64>()
+        ));
         let mut sorted = col.clone();
         sorted.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-        let two: f64 = sorted.iter().take(2).map(|(_, d)| d).sum();
-        top.push(format!(
-            "{} ({:.0} % of the total)",
+        top.push(
             sorted
                 .iter()
                 .take(2)
                 .map(|(n, d)| format!("{n} {d:+.1}"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            if sum.abs() > 1e-9 {
-                100.0 * two / sum
-            } else {
-                f64::NAN
-            }
-        ));
+        );
     }
     let _ = writeln!(md, "{}", row(&total));
+    let _ = writeln!(md, "{}", row(&gross));
     let _ = writeln!(md, "{}", row(&top));
     let _ = writeln!(md);
     Ok(md)
