@@ -303,12 +303,15 @@ fn agreement(first: &Path) {
 fn annealing_arm(out: &Path, report: &str) {
     let rows = table(report, "| model | evaluations per run | seed A");
     let models = ["standard", "rect10", "hams10", "gast10"];
-    let metabolic = |m: &str, e: &str, seed: u64| -> f64 {
+    let read = |m: &str, e: &str, seed: u64| -> (f64, f64) {
         let dir = out.join("anneal").join(m).join(format!("e{e}-s{seed}"));
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
                 .unwrap();
-        s["metabolic_power_w"].as_f64().unwrap()
+        (
+            s["metabolic_power_w"].as_f64().unwrap(),
+            s["objective"].as_f64().unwrap(),
+        )
     };
     let mut agreed = Vec::new();
     for m in models {
@@ -316,20 +319,23 @@ fn annealing_arm(out: &Path, report: &str) {
         assert!(!mine.is_empty() && mine.len() <= 2, "{m}: {mine:?}");
         for (k, r) in mine.iter().enumerate() {
             assert_eq!(r[1], ["1", "2"][k], "{m}");
-            let (a, b) = (metabolic(m, &r[1], 1), metabolic(m, &r[1], 2));
+            let ((a, ja), (b, jb)) = (read(m, &r[1], 1), read(m, &r[1], 2));
             assert!(r[2].contains(&format!("{a:.1}")), "{m}: {} vs {a}", r[2]);
             assert!(r[3].contains(&format!("{b:.1}")), "{m}: {} vs {b}", r[3]);
+            assert!(r[2].contains(&format!("{ja:.4}")), "{m}: {} vs {ja}", r[2]);
             let d = (a - b).abs() / a.min(b);
+            let dj = (ja - jb).abs() / ja.min(jb);
             assert_eq!(r[4], format!("{:.2} %", 100.0 * d));
+            assert_eq!(r[5], format!("{:.2} %", 100.0 * dj));
             let met = !r[2].ends_with("NOT met") && !r[3].ends_with("NOT met");
-            let agree = met && d <= 0.01;
-            assert_eq!(r[5], if agree { "yes" } else { "no" }, "{r:?}");
+            let agree = met && d <= 0.01 && dj <= 0.01;
+            assert_eq!(r[6], if agree { "yes" } else { "no" }, "{r:?}");
             // A second budget follows a disagreement, and only then.
             if k == 0 {
                 assert_eq!(mine.len() == 2, !agree, "{m}");
             }
         }
-        agreed.push(mine.last().unwrap()[5] == "yes");
+        agreed.push(mine.last().unwrap()[6] == "yes");
     }
     let verdicts = table(
         report,

@@ -76,10 +76,20 @@ impl AnnealAttempt {
         (a - b).abs() / a.min(b)
     }
 
-    /// Both seeds pedal the task (a run that misses it is no pedaling solution) and their
-    /// metabolic powers agree within [`ANNEAL_AGREEMENT`].
+    /// |J_a − J_b| / min(J_a, J_b) of the objectives.
+    fn objective_disagreement(&self) -> f64 {
+        let (a, b) = (self.runs[0].objective, self.runs[1].objective);
+        (a - b).abs() / a.min(b)
+    }
+
+    /// Both seeds pedal the task (a run that misses it is no pedaling solution), and both their
+    /// metabolic powers and their objectives agree within [`ANNEAL_AGREEMENT`]: metabolic power
+    /// alone can agree by chance (measured: at 60 evaluations per run HAMS-10's two seeds were
+    /// 0.09 % apart in metabolic power with objectives 0.356 and 1.224).
     fn agrees(&self) -> bool {
-        self.runs.iter().all(|r| r.task_met) && self.disagreement() <= ANNEAL_AGREEMENT
+        self.runs.iter().all(|r| r.task_met)
+            && self.disagreement() <= ANNEAL_AGREEMENT
+            && self.objective_disagreement() <= ANNEAL_AGREEMENT
     }
 
     fn mean_w(&self) -> f64 {
@@ -167,7 +177,7 @@ fn annealing_section(
     );
     let _ = writeln!(
         md,
-        "ACT10 by forward shooting of block excitations and simulated annealing (`pedalopt anneal`, the seed's protocol: 4 guesses × 2 runs + 2 refinement runs per seed), seeds {} and {}, from {} evaluations per run, the budget doubled while the two seeds do not agree — both must meet the task (80 rpm ± 1 %, 200 W, the crank back at top dead centre) and their whole-body metabolic powers must differ by at most {:.0} % — up to {} evaluations per run (`--anneal-evaluations`, `--anneal-max-evaluations`). Results in `anneal/<model>/e<evaluations>-s<seed>/`. Two seeds that agree have found the same block pattern, not necessarily the optimum: the collocation optima above are continuous excitations and reach lower criterion values.\n",
+        "ACT10 by forward shooting of block excitations and simulated annealing (`pedalopt anneal`, the seed's protocol: 4 guesses × 2 runs + 2 refinement runs per seed), seeds {} and {}, from {} evaluations per run, the budget doubled while the two seeds do not agree — both must meet the task (80 rpm ± 1 %, 200 W, the crank back at top dead centre), and their whole-body metabolic powers and their objectives must each differ by at most {:.0} % (metabolic power alone can agree by chance) — up to {} evaluations per run (`--anneal-evaluations`, `--anneal-max-evaluations`). Results in `anneal/<model>/e<evaluations>-s<seed>/`. Two seeds that agree have found the same block pattern, not necessarily the optimum: the collocation optima above are continuous excitations and reach lower criterion values.\n",
         arm.seeds[0],
         arm.seeds[1],
         arm.evaluations,
@@ -182,8 +192,9 @@ fn annealing_section(
             "evaluations per run",
             "seed A: (seed) objective / metabolic power [W] / task",
             "seed B: (seed) objective / metabolic power [W] / task",
-            "difference",
-            "agree (within 1 %, both meet the task)"
+            "metabolic difference",
+            "objective difference",
+            "agree (both within 1 %, both meet the task)"
         ])
     );
     let cell = |r: &AnnealRun| {
@@ -206,6 +217,7 @@ fn annealing_section(
                     cell(&a.runs[0]),
                     cell(&a.runs[1]),
                     format!("{:.2} %", 100.0 * a.disagreement()),
+                    format!("{:.2} %", 100.0 * a.objective_disagreement()),
                     if a.agrees() { "yes" } else { "no" }.to_string(),
                 ])
             );
@@ -221,16 +233,18 @@ fn annealing_section(
             "- {label}: {}",
             if *ok {
                 format!(
-                    "the seeds agree at {} evaluations per run ({:.2} % apart, mean {:.1} W)",
+                    "the seeds agree at {} evaluations per run ({:.2} % apart in metabolic power, {:.2} % in objective; mean {:.1} W)",
                     a.evaluations,
                     100.0 * a.disagreement(),
+                    100.0 * a.objective_disagreement(),
                     a.mean_w()
                 )
             } else {
                 format!(
-                    "the annealing arm could not converge: at {} evaluations per run, the largest budget allowed, the seeds differ by {:.2} %{}",
+                    "the annealing arm could not converge: at {} evaluations per run, the largest budget allowed, the seeds differ by {:.2} % in metabolic power and {:.2} % in objective{}",
                     a.evaluations,
                     100.0 * a.disagreement(),
+                    100.0 * a.objective_disagreement(),
                     if a.runs.iter().all(|r| r.task_met) {
                         ""
                     } else {
