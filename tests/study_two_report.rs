@@ -241,7 +241,7 @@ fn agreement(first: &Path) {
         "--starts",
         "2",
         "--other-criteria",
-        "none",
+        "ENERGY",
         "--anneal-evaluations",
         "1",
         "--anneal-max-evaluations",
@@ -252,13 +252,19 @@ fn agreement(first: &Path) {
         second.to_str().unwrap(),
     ]);
     let report = std::fs::read_to_string(second.join("report.md")).unwrap();
-    assert!(!report.contains("## The designs under other criteria"));
+    assert!(report.contains("## The designs under other criteria: ENERGY"));
     annealing_arm(&second, &report);
     let rows = table(
         &report,
-        "| design | this study | the other study | same conclusion |",
+        "| criterion | design | this study | the other study | same conclusion |",
     );
-    assert_eq!(rows.len(), 3, "{rows:?}");
+    // ACT10 and ENERGY (both studies solved it), three designs each.
+    assert_eq!(rows.len(), 6, "{rows:?}");
+    assert_eq!(
+        rows.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(),
+        ["ACT10", "ACT10", "ACT10", "ENERGY", "ENERGY", "ENERGY"]
+    );
+    let rows: Vec<Vec<String>> = rows.into_iter().map(|r| r[1..].to_vec()).collect();
     let class = |cell: &str| -> String {
         let verdict = cell.split_once(", ").unwrap().1;
         if verdict.starts_with("no detectable") {
@@ -275,7 +281,7 @@ fn agreement(first: &Path) {
     }
     assert!(
         report.contains(&format!(
-            "reach the same conclusion for {same} of 3 designs"
+            "reach the same conclusion for {same} of 6 comparisons"
         )),
         "{report}"
     );

@@ -40,8 +40,9 @@ pub struct StudyTwoOptions {
 
 /// The annealing arm of Study Two: block-excitation shooting + simulated annealing of ACT10
 /// (`pedalopt anneal`, the seed's multi-start protocol) on every model with two seeds, from
-/// `evaluations` per run, doubled while the two seeds' whole-body metabolic powers differ by
-/// more than [`ANNEAL_AGREEMENT`] and the budget stays within `max_evaluations`.
+/// `evaluations` per run, doubled while the two seeds do not agree ([`AnnealAttempt::agrees`]:
+/// both meet the task, metabolic powers and objectives within [`ANNEAL_AGREEMENT`]) and the
+/// budget stays within `max_evaluations`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnnealArm {
     pub evaluations: u64,
@@ -49,8 +50,8 @@ pub struct AnnealArm {
     pub seeds: [u64; 2],
 }
 
-/// Two annealing seeds agree when their metabolic powers differ by at most this fraction (the
-/// issue's 1 %).
+/// Two annealing seeds agree when their metabolic powers and their objectives each differ by
+/// at most this fraction (the 1 %).
 pub const ANNEAL_AGREEMENT: f64 = 0.01;
 
 /// One annealing run of the arm, read from its files.
@@ -300,6 +301,7 @@ fn annealing_section(
 
 /// One model's ACT10 result in a Study Two directory: the best start's metabolic power, the
 /// spread over its converged starts, how many converged, and the model's name.
+#[derive(Clone)]
 struct StoredModel {
     metabolic_w: f64,
     spread_w: f64,
@@ -341,16 +343,25 @@ fn verdict_class(v: &str) -> &str {
     }
 }
 
-/// This study's ACT10 verdicts beside those of the finished study in `other`, per design.
+/// This study's verdicts beside those of the finished study in `other_dir`, per criterion
+/// and design: ACT10 (`<dir>/<model>/`) and each of this study's other criteria that the other
+/// study solved too (`<dir>/<criterion>/<model>/`).
 fn agreement_section(
     labels: &[&str],
-    this: &[StoredModel],
+    criteria: &[&str],
+    work: &Path,
     other_dir: &Path,
 ) -> Result<String, StudyError> {
-    let other: Vec<StoredModel> = labels
-        .iter()
-        .map(|l| stored_model(other_dir, l))
-        .collect::<Result<_, _>>()?;
+    let folder = |root: &Path, criterion: &str| {
+        if criterion == "ACT10" {
+            root.to_path_buf()
+        } else {
+            root.join(criterion)
+        }
+    };
+    let load = |root: &Path| -> Result<Vec<StoredModel>, StudyError> {
+        labels.iter().map(|l| stored_model(root, l)).collect()
+    };
     let verdict = |m: &[StoredModel], k: usize| {
         detectable(
             m[k].metabolic_w - m[0].metabolic_w,
@@ -365,43 +376,80 @@ fn agreement_section(
         "## Agreement with the study in `{}`\n",
         other_dir.display()
     );
+    let this_act = load(work)?;
+    let other_act = load(other_dir)?;
     let _ = writeln!(
         md,
-        "ACT10, each design against its own base model (this study: `{}`; the other: `{}`), each verdict by this study's rule from that study's own starts.\n",
-        this[0].model_name, other[0].model_name
+        "Each design against its own base model (this study: `{}`; the other: `{}`), each verdict by this study's rule from that study's own starts; ACT10 and every other criterion both studies solved.\n",
+        this_act[0].model_name, other_act[0].model_name
     );
     let _ = writeln!(
         md,
         "{}",
-        header(&["design", "this study", "the other study", "same conclusion"])
+        header(&[
+            "criterion",
+            "design",
+            "this study",
+            "the other study",
+            "same conclusion"
+        ])
     );
     let mut agree = 0;
-    for k in 1..labels.len() {
-        let cell = |m: &[StoredModel]| {
-            format!(
-                "{:+.1} %, {}",
-                100.0 * (m[k].metabolic_w - m[0].metabolic_w) / m[0].metabolic_w,
-                verdict(m, k)
-            )
+    let mut compared = 0;
+    let mut missing = Vec::new();
+    for criterion in criteria {
+        let (this, other) = if *criterion == "ACT10" {
+            (this_act.clone(), other_act.clone())
+        } else {
+            match load(&folder(other_dir, criterion)) {
+                Ok(o) => (load(&folder(work, criterion))?, o),
+                Err(_) => {
+                    missing.push(criterion.to_string());
+                    continue;
+                }
+            }
         };
-        let (a, b) = (verdict(this, k), verdict(&other, k));
-        let same = verdict_class(&a) == verdict_class(&b);
-        agree += usize::from(same);
-        let _ = writeln!(
-            md,
-            "{}",
-            row(&[
-                labels[k].to_string(),
-                cell(this),
-                cell(&other),
-                if same { "yes".into() } else { "no".into() },
-            ])
-        );
+        for k in 1..labels.len() {
+            let cell = |m: &[StoredModel]| {
+                format!(
+                    "{:+.1} %, {}",
+                    100.0 * (m[k].metabolic_w - m[0].metabolic_w) / m[0].metabolic_w,
+                    verdict(m, k)
+                )
+            };
+            let (a, b) = (verdict(&this, k), verdict(&other, k));
+            let same = verdict_class(&a) == verdict_class(&b);
+            agree += usize::from(same);
+            compared += 1;
+            let _ = writeln!(
+                md,
+                "{}",
+                row(&[
+                    criterion.to_string(),
+                    labels[k].to_string(),
+                    cell(&this),
+                    cell(&other),
+                    if same { "yes".into() } else { "no".into() },
+                ])
+            );
+        }
     }
     let _ = writeln!(
         md,
-        "\nThe two studies reach the same conclusion for {agree} of {} designs.\n",
-        labels.len() - 1
+        "\nThe two studies reach the same conclusion for {agree} of {compared} comparisons ({} design{} × {} criteri{}).{}\n",
+        labels.len() - 1,
+        if labels.len() == 2 { "" } else { "s" },
+        criteria.len() - missing.len(),
+        if criteria.len() - missing.len() == 1 {
+            "on"
+        } else {
+            "a"
+        },
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!(" Not in the other study: {}.", missing.join(", "))
+        }
     );
     Ok(md)
 }
@@ -735,11 +783,9 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
     }
     if let Some(other_dir) = &o.compare_with {
         let labels: Vec<&str> = o.models.iter().map(|(l, _)| l.as_str()).collect();
-        let this: Vec<StoredModel> = labels
-            .iter()
-            .map(|l| stored_model(&work, l))
-            .collect::<Result<_, _>>()?;
-        md.push_str(&agreement_section(&labels, &this, other_dir)?);
+        let mut criteria = vec!["ACT10"];
+        criteria.extend(others.iter().map(|c| c.label.as_str()));
+        md.push_str(&agreement_section(&labels, &criteria, &work, other_dir)?);
     }
     md.push_str(&super::gate::section(
         &runs[0].label,
