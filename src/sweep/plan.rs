@@ -4,7 +4,8 @@
 //! format_version = 1
 //! name = "cadence"                        # optional; default: the file's stem
 //! description = "ACT10 and ENERGY from 50 to 110 rpm"
-//! model = "../../models/standard.toml"    # relative to this file's directory
+//! model = "standard"                    # a shipped model (models/standard.toml), or a
+//!                                         # path to a model file relative to this plan
 //! criteria = ["ACT10", "ENERGY"]          # preset labels, or criterion TOML files
 //! nodes = 50                              # collocation intervals (default 50)
 //! starts = 3                              # starts per point and criterion (default 1)
@@ -185,7 +186,7 @@ impl Plan {
             path: path.to_path_buf(),
             source,
         })?;
-        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        let abs = crate::paths::absolute(path);
         Self::from_str(&text, &abs)
     }
 
@@ -204,14 +205,18 @@ impl Plan {
             )));
         }
         let dir = path.parent().unwrap_or(Path::new("."));
-        let resolve = |p: &Path| -> PathBuf {
-            lexically_normal(&if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                dir.join(p)
-            })
+        // Relative paths are the plan's directory's; `crate::paths::absolute` makes an
+        // existing file's path canonical (no `..` in reports).
+        let resolve = |p: &Path| -> PathBuf { crate::paths::absolute(&dir.join(p)) };
+        let model = match shipped_model_name(&file.model) {
+            Some(name) => crate::paths::shipped(&format!("models/{name}.toml"), "model")
+                .map_err(|e| {
+                    bad(format!(
+                        "model = {name:?} names a shipped model (models/{name}.toml of this pedalopt): {e}"
+                    ))
+                })?,
+            None => resolve(&file.model),
         };
-        let model = resolve(&file.model);
         if !model.is_file() {
             return Err(bad(format!(
                 "model = {:?}: no such file ({})",
@@ -367,26 +372,13 @@ impl AxisValues {
     }
 }
 
-/// `a/b/../c` as `a/c` (`.` dropped, `..` taking back the component before it), without
-/// touching the file system, so that reports name `models/standard.toml`, not
-/// `examples/sweeps/../../models/standard.toml`.
-fn lexically_normal(p: &Path) -> PathBuf {
-    use std::path::Component;
-    let mut out = PathBuf::new();
-    for c in p.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => match out.components().next_back() {
-                Some(Component::Normal(_)) => {
-                    out.pop();
-                }
-                Some(Component::RootDir | Component::Prefix(_)) => {}
-                _ => out.push(".."),
-            },
-            other => out.push(other),
-        }
-    }
-    out
+/// A plan's `model` that is a bare name (no directory, no extension), e.g. `standard`: a model
+/// shipped with pedalopt, `models/<name>.toml` of its repository (`crate::paths::shipped`), so
+/// that a plan works wherever it is copied to.
+fn shipped_model_name(model: &Path) -> Option<String> {
+    let s = model.to_str()?;
+    (!s.is_empty() && model.extension().is_none() && model.components().count() == 1)
+        .then(|| s.to_string())
 }
 
 /// The axes in the file's order: the leaves of the `[axes]` table (a list, or a table with
@@ -614,16 +606,23 @@ mod tests {
     }
 
     #[test]
-    fn paths_are_normalised_lexically() {
+    fn shipped_model_names_resolve_to_the_repository() {
+        let dir = crate::paths::crate_root();
+        let text = "format_version = 1\nmodel = \"park2022\"\ncriteria = [\"ACT10\"]\n";
+        let p = Plan::from_str(text, &std::env::temp_dir().join("plan.toml")).unwrap();
         assert_eq!(
-            lexically_normal(Path::new("/a/examples/sweeps/../../models/m.toml")),
-            PathBuf::from("/a/models/m.toml")
+            p.model,
+            crate::paths::absolute(&dir.join("models/park2022.toml"))
         );
-        assert_eq!(
-            lexically_normal(Path::new("../x/./y")),
-            PathBuf::from("../x/y")
-        );
-        assert_eq!(lexically_normal(Path::new("/..")), PathBuf::from("/"));
+        let e = Plan::from_str(
+            &text.replace("park2022", "nosuchmodel"),
+            &dir.join("plan.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("\"nosuchmodel\" names a shipped model"), "{e}");
+        assert_eq!(shipped_model_name(Path::new("models/standard.toml")), None);
+        assert_eq!(shipped_model_name(Path::new("standard.toml")), None);
     }
 
     #[test]
