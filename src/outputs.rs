@@ -447,11 +447,11 @@ pub fn write_revolution(
     Ok((summary, rmsd))
 }
 
-/// The OpenSim name of a global muscle: the model file's `opensim_name` (of the right
-/// leg's muscle; `_r` becomes `_l` for the left), or pedalopt's label (`GMAX_r`).
-fn opensim_muscle_name(sys: &System, id: usize) -> String {
-    // Two muscles with one OpenSim name (a hand-made model) would give two columns of one
-    // name: then every muscle keeps pedalopt's label.
+/// The OpenSim name of every global muscle (right leg first): the model file's `opensim_name`
+/// (of the right leg's muscle; `_r` becomes `_l` for the left), or pedalopt's label
+/// (`GMAX_r`). Two muscles with one OpenSim name (a hand-made model) would give two columns
+/// of one name: then every muscle keeps pedalopt's label.
+fn opensim_muscle_names(sys: &System) -> Vec<String> {
     let names: Vec<Option<&String>> = sys
         .model
         .file
@@ -463,25 +463,17 @@ fn opensim_muscle_name(sys: &System, id: usize) -> String {
         .iter()
         .enumerate()
         .any(|(i, n)| n.is_some() && names[..i].contains(n));
-    if repeated {
-        return sys.muscle_label(id);
-    }
     let n = sys.n_muscles();
-    let (m, left) = (id % n, id >= n);
-    match sys
-        .model
-        .file
-        .muscles
-        .get(m)
-        .and_then(|f| f.opensim_name.clone())
-    {
-        Some(name) if left => match name.strip_suffix("_r") {
-            Some(stem) => format!("{stem}_l"),
-            None => format!("{name}_l"),
-        },
-        Some(name) => name,
-        None => sys.muscle_label(id),
-    }
+    (0..2 * n)
+        .map(|id| match names.get(id % n).copied().flatten() {
+            Some(name) if !repeated && id >= n => match name.strip_suffix("_r") {
+                Some(stem) => format!("{stem}_l"),
+                None => format!("{name}_l"),
+            },
+            Some(name) if !repeated => name.clone(),
+            _ => sys.muscle_label(id),
+        })
+        .collect()
 }
 
 /// The OpenSim (Moco) state columns of a revolution and their values per sample: crank angle
@@ -490,6 +482,7 @@ fn opensim_muscle_name(sys: &System, id: usize) -> String {
 /// activation and fibre length [m] (docs/OPENSIM.md).
 fn opensim_states(
     sys: &System,
+    muscle_names: &[String],
     samples: &[Sample],
     derived: &[Derived],
 ) -> (Vec<String>, Vec<Vec<f64>>) {
@@ -508,8 +501,7 @@ fn opensim_states(
         }
     }
     let nm = 2 * sys.n_muscles();
-    for id in 0..nm {
-        let m = opensim_muscle_name(sys, id);
+    for m in muscle_names {
         names.push(format!("/forceset/{m}/activation"));
         names.push(format!("/forceset/{m}/fiber_length"));
     }
@@ -547,10 +539,12 @@ pub fn write_opensim(
     extra: &[(&str, &str)],
 ) -> Result<(), OutputError> {
     use crate::io::sto::{StoTable, write_sto};
-    let (state_names, state_rows) = opensim_states(sys, samples, derived);
-    let nm = 2 * sys.n_muscles();
-    let control_names: Vec<String> = (0..nm)
-        .map(|id| format!("/forceset/{}", opensim_muscle_name(sys, id)))
+    let muscle_names = opensim_muscle_names(sys);
+    let (state_names, state_rows) = opensim_states(sys, &muscle_names, samples, derived);
+    let nm = muscle_names.len();
+    let control_names: Vec<String> = muscle_names
+        .iter()
+        .map(|m| format!("/forceset/{m}"))
         .collect();
     let header = |states: usize, controls: usize| {
         let mut h: Vec<(String, String)> = vec![

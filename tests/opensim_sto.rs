@@ -6,7 +6,7 @@ mod support;
 
 use pedalopt::io::sto::read_sto;
 use std::path::Path;
-use support::cli::pedalopt_ok;
+use support::cli::solve_standard;
 
 fn csv_column(path: &Path, name: &str) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap();
@@ -25,17 +25,7 @@ fn csv_column(path: &Path, name: &str) -> Vec<f64> {
 fn sto_files_read_back_to_the_solution() {
     let out = std::env::temp_dir().join(format!("pedalopt-sto-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    pedalopt_ok([
-        "solve",
-        "models/standard.toml",
-        "--criterion",
-        "ACT",
-        "--nodes",
-        "8",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    solve_standard("ACT", 8, &out);
     let sol: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     let vars: Vec<String> = sol["variables"]

@@ -7,7 +7,7 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use support::cli::{pedalopt, pedalopt_ok, stderr};
+use support::cli::{pedalopt, pedalopt_ok, solve_standard, stderr};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pedalopt-sweep-{}-{name}", std::process::id()));
@@ -124,17 +124,7 @@ fn parallel_and_serial_sweeps_agree() {
     // The point model at 80 rpm is the base model's numbers: its ACT10 default start is the
     // plain solve's optimum, point for point.
     let plain = dir.join("plain");
-    pedalopt_ok([
-        "solve",
-        "models/standard.toml",
-        "--criterion",
-        "ACT",
-        "--nodes",
-        "8",
-        "--quiet",
-        "--out",
-        plain.to_str().unwrap(),
-    ]);
+    solve_standard("ACT", 8, &plain);
     let p: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(plain.join("solution.json")).unwrap())
             .unwrap();

@@ -5,7 +5,7 @@
 mod support;
 
 use std::path::Path;
-use support::cli::pedalopt_ok;
+use support::cli::solve_standard;
 
 fn documented_patterns(doc: &str) -> Vec<String> {
     // The first cell of every table row: one or more `name` patterns.
@@ -46,17 +46,7 @@ fn columns_are_the_documented_ones_and_powers_balance() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("pedalopt_timeseries_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    pedalopt_ok([
-        "solve",
-        "models/standard.toml",
-        "--criterion",
-        "ACT",
-        "--nodes",
-        "8",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    solve_standard("ACT", 8, &out);
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

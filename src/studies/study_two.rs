@@ -931,10 +931,32 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         let _ = writeln!(md);
     }
     per_muscle_comparison(&mut md, &runs, &muscle_lists);
+    // The energy-transfer time courses of each run (right leg), read once: ACT10's serve the
+    // side-by-side table and the energy-transfer section below.
+    let transfers_of =
+        |runs: &[StudyRun]| -> Result<Vec<super::energy_transfer::Transfer>, StudyError> {
+            runs.iter()
+                .zip(&systems)
+                .map(|(r, sys)| {
+                    super::energy_transfer::Transfer::from_run(sys, &r.label, &r.out_dir)
+                })
+                .collect()
+        };
+    let transfers = transfers_of(&runs)?;
     if !others.is_empty() {
-        let mut criteria: Vec<(&str, &[StudyRun])> = vec![("ACT10", &runs[..])];
-        criteria.extend(others.iter().map(|c| (c.label.as_str(), &c.runs[..])));
-        md.push_str(&analyses_side_by_side(&criteria, &systems, &muscle_lists)?);
+        let other_transfers = others
+            .iter()
+            .map(|c| transfers_of(&c.runs))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut criteria: Vec<(&str, &[StudyRun], &[super::energy_transfer::Transfer])> =
+            vec![("ACT10", &runs[..], &transfers[..])];
+        criteria.extend(
+            others
+                .iter()
+                .zip(&other_transfers)
+                .map(|(c, t)| (c.label.as_str(), &c.runs[..], &t[..])),
+        );
+        md.push_str(&analyses_side_by_side(&criteria, &muscle_lists));
     }
     seed_muscle_section(&mut md, &runs, seed);
     rmsd_section(&mut md, &runs);
@@ -1021,11 +1043,6 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         }
     }
     let _ = writeln!(md);
-    let transfers = runs
-        .iter()
-        .zip(&systems)
-        .map(|(r, sys)| super::energy_transfer::Transfer::from_run(sys, &r.label, &r.out_dir))
-        .collect::<Result<Vec<_>, _>>()?;
     md.push_str(&super::energy_transfer::section(&work, &transfers)?);
     let _ = writeln!(md, "## Convergence\n");
     convergence_section(&mut md, &runs);
@@ -1605,12 +1622,11 @@ fn split_members(names: &[String], muscle: &str) -> Vec<String> {
 /// matching-torque shares; then where each design's metabolic difference sits, muscle by
 /// muscle (both legs), and the two muscles that account for most of it.
 fn analyses_side_by_side(
-    criteria: &[(&str, &[StudyRun])],
-    systems: &[crate::system::System],
+    criteria: &[(&str, &[StudyRun], &[super::energy_transfer::Transfer])],
     muscle_lists: &[Vec<String>],
-) -> Result<String, StudyError> {
+) -> String {
     let mut md = String::new();
-    let labels: Vec<&str> = criteria.iter().map(|(l, _)| *l).collect();
+    let labels: Vec<&str> = criteria.iter().map(|(l, _, _)| *l).collect();
     let _ = writeln!(
         md,
         "## The seed's analyses under {}, side by side
@@ -1646,12 +1662,11 @@ fn analyses_side_by_side(
     }
     let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
     let _ = writeln!(md, "{}", header(&refs));
-    for (label, runs) in criteria {
+    for (label, runs, transfers) in criteria {
         let Some(base) = runs.first() else { continue };
-        for (r, sys) in runs.iter().zip(systems) {
+        for (r, t) in runs.iter().zip(transfers.iter()) {
             let s = &r.summary;
             let v = &s.revolution;
-            let t = super::energy_transfer::Transfer::from_run(sys, &r.label, &r.out_dir)?;
             let tr: Vec<String> = ["hip", "knee", "ankle"]
                 .iter()
                 .map(|j| format!("{:+.1}", t.integral(&format!("{j}_transferred_power_w")).2))
@@ -1695,7 +1710,7 @@ fn analyses_side_by_side(
     let _ = writeln!(md);
     // Where the metabolic difference sits.
     let Some(base_names) = muscle_lists.first() else {
-        return Ok(md);
+        return md;
     };
     let energy = |r: &StudyRun, names: &[String]| both_legs_energetics(r, names).map(|v| v[0]);
     let members = split_members;
@@ -1709,7 +1724,7 @@ fn analyses_side_by_side(
         "Each cell: the design's muscle metabolic energy minus the standard model's under the same criterion (a split muscle's pair summed in its row). The last rows: the total (net) muscle difference, the sum of the absolute differences (how much the design redistributes between muscles; far above the net total, the muscles' changes largely cancel), and the two muscles with the largest differences.\n"
     );
     let mut cols = vec!["muscle".to_string()];
-    for (label, runs) in criteria {
+    for (label, runs, _) in criteria {
         for r in runs.iter().skip(1) {
             cols.push(format!("{} {label}", r.label));
         }
@@ -1717,7 +1732,7 @@ fn analyses_side_by_side(
     let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
     let _ = writeln!(md, "{}", header(&refs));
     let mut per_column: Vec<Vec<(String, f64)>> = Vec::new();
-    for (_, runs) in criteria {
+    for (_, runs, _) in criteria {
         let Some(base) = runs.first() else { continue };
         for (r, names) in runs.iter().zip(muscle_lists).skip(1) {
             per_column.push(
@@ -1768,7 +1783,7 @@ fn analyses_side_by_side(
     let _ = writeln!(md, "{}", row(&gross));
     let _ = writeln!(md, "{}", row(&top));
     let _ = writeln!(md);
-    Ok(md)
+    md
 }
 
 /// Each model's RMSD against the tracking reference (between-subject SD units), channel by

@@ -75,10 +75,11 @@ impl SweepDir {
     /// The record `plan` gives: every point's model variant computed (but not written).
     fn plan_record(plan: &Plan) -> Result<(SweepRecord, Vec<String>), SweepError> {
         let base_text = std::fs::read_to_string(&plan.model).map_err(io_error(&plan.model))?;
+        let base = super::variant::Base::new(plan, base_text)?;
         let mut points = Vec::new();
         let mut texts = Vec::new();
         for p in plan.points() {
-            let v = super::variant::variant(plan, &base_text, &p)?;
+            let v = super::variant::variant(plan, &base, &p)?;
             points.push(PointRecord {
                 index: p.index,
                 id: p.id.clone(),
@@ -93,7 +94,7 @@ impl SweepDir {
             format_version: SWEEP_FORMAT_VERSION,
             tool: crate::io::result_dir::tool_version(),
             plan: plan.clone(),
-            base_model_hash: crate::hash::hash_bytes(base_text.as_bytes()),
+            base_model_hash: crate::hash::hash_bytes(base.text.as_bytes()),
             points,
             jobs: plan.jobs(),
         };

@@ -39,3 +39,19 @@ where
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
+
+/// `pedalopt solve models/standard.toml --criterion <criterion> --nodes <nodes> --quiet --out
+/// <out>` (the shipped standard model), failing the test unless it succeeded.
+pub fn solve_standard(criterion: &str, nodes: usize, out: &std::path::Path) -> Output {
+    pedalopt_ok([
+        "solve",
+        "models/standard.toml",
+        "--criterion",
+        criterion,
+        "--nodes",
+        &nodes.to_string(),
+        "--quiet",
+        "--out",
+        out.to_str().expect("a UTF-8 path"),
+    ])
+}
