@@ -138,7 +138,7 @@ enum Defaults {
 
 fn ipopt_settings(d: Defaults) -> IpoptSettings {
     match d {
-        Defaults::Old => default_ipopt(1e-6, 3000).with_int_option("mumps_pivot_order", 2),
+        Defaults::Old => pedalopt::commands::solve::legacy_ipopt(3000),
         Defaults::New => default_ipopt(pedalopt::commands::solve::DEFAULT_TOL, 3000),
     }
 }

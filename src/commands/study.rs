@@ -88,6 +88,13 @@ pub struct StudyArgs {
     /// weight × 0.3^(p0 − p)); repeatable.
     #[arg(long)]
     pub scan: Vec<crate::studies::scan::ScanSpec>,
+    /// Study one: solve with the solver settings of pedalopt before 2026-12-15 (tolerance
+    /// 1e-6, MUMPS AMF ordering, one cold solve per criterion on the final mesh, no mesh
+    /// sequence), to measure today's speed-up side by side (with --jobs 1 for the serial
+    /// study of then). The results differ from today's in the last digits or, where a
+    /// criterion has several local optima, in the optimum found.
+    #[arg(long)]
+    pub legacy_solver: bool,
 }
 
 /// `pedalopt study-worker` (hidden): one collocation solve of a study, run by the study in a
@@ -119,6 +126,9 @@ pub struct StudyWorkerArgs {
     /// Result directory (inside the study's temporary directory).
     #[arg(long)]
     pub out: PathBuf,
+    /// The solver settings of before 2026-12-15 (`study one --legacy-solver`).
+    #[arg(long)]
+    pub legacy_solver: bool,
 }
 
 pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
@@ -138,6 +148,7 @@ pub fn run_worker(args: &StudyWorkerArgs) -> Result<i32, String> {
         dir: args.out.clone(),
         guess,
         max_iter: args.max_iter,
+        legacy_solver: args.legacy_solver,
     })?;
     Ok(0)
 }
@@ -308,6 +319,7 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 starts: args.starts.unwrap_or(1),
                 criterion_max_iter: args.criterion_max_iter,
                 scans: args.scan.clone(),
+                legacy_solver: args.legacy_solver,
             })?)
         }
         "two" => {
@@ -315,8 +327,9 @@ pub fn run(args: &StudyArgs) -> Result<i32, String> {
                 || !args.scan.is_empty()
                 || args.only
                 || args.criterion_max_iter != crate::studies::report::STUDY_MAX_ITER
+                || args.legacy_solver
             {
-                return Err("--criterion, --scan, --only, --reuse and --criterion-max-iter apply to study one only".into());
+                return Err("--criterion, --scan, --only, --reuse, --criterion-max-iter and --legacy-solver apply to study one only".into());
             }
             let models = match (&args.models_dir, &args.model) {
                 (Some(dir), _) => ["standard", "rect10", "hams10", "gast10"]

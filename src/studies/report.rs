@@ -1,7 +1,7 @@
 //! Shared pieces of the study reports: running a set of collocation solves, Markdown tables,
 //! timing and activation charts.
 
-use crate::commands::solve::{SolveSummary, default_ipopt, write_outputs};
+use crate::commands::solve::{SolveSummary, default_ipopt, legacy_ipopt, write_outputs};
 use crate::criteria::CriterionConfig;
 use crate::io::plot::{Figure, Panel, Series, Style, write_svg};
 use crate::solve::{GuessSource, SolveSettings};
@@ -145,6 +145,9 @@ pub struct SolveJob {
     pub guess: JobGuess,
     /// Ipopt's iteration limit (per stage of the mesh sequence).
     pub max_iter: u32,
+    /// Solve with the solver settings of before 2026-12-15 (`legacy_ipopt`, one cold solve
+    /// on the final mesh) instead of today's: for measuring the speed-up side by side.
+    pub legacy_solver: bool,
 }
 
 /// Ipopt's iteration limit of the studies' solves (as `pedalopt solve`'s default).
@@ -184,6 +187,7 @@ impl SolveJob {
             dir,
             guess: JobGuess::Default,
             max_iter: STUDY_MAX_ITER,
+            legacy_solver: false,
         }
     }
 
@@ -235,8 +239,16 @@ pub fn solve_job(job: &SolveJob) -> Result<(), StudyError> {
         intervals: job.intervals,
         scheme: crate::transcription::Scheme::HermiteSimpson,
         guess: GuessSource::Default,
-        ipopt: default_ipopt(crate::commands::solve::DEFAULT_TOL, job.max_iter),
-        mesh_sequence: crate::solve::default_mesh_sequence(job.intervals),
+        ipopt: if job.legacy_solver {
+            legacy_ipopt(job.max_iter)
+        } else {
+            default_ipopt(crate::commands::solve::DEFAULT_TOL, job.max_iter)
+        },
+        mesh_sequence: if job.legacy_solver {
+            Vec::new()
+        } else {
+            crate::solve::default_mesh_sequence(job.intervals)
+        },
     };
     match &job.guess {
         JobGuess::Default => {}
@@ -309,6 +321,9 @@ fn run_in_processes(program: &Path, jobs: &[SolveJob], at_once: usize) -> Result
             cmd.arg("--criterion-file").arg(f);
         }
         cmd.arg("--max-iter").arg(job.max_iter.to_string());
+        if job.legacy_solver {
+            cmd.arg("--legacy-solver");
+        }
         match &job.guess {
             JobGuess::Default => {}
             JobGuess::Solution(dir) => {

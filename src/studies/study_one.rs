@@ -46,6 +46,9 @@ pub struct StudyOneOptions {
     pub criterion_max_iter: u32,
     /// Parameter scans of the user's criteria (`studies::scan`).
     pub scans: Vec<super::scan::ScanSpec>,
+    /// Every solve with the solver settings of before 2026-12-15
+    /// ([`crate::commands::solve::legacy_ipopt`], no mesh sequence).
+    pub legacy_solver: bool,
 }
 
 /// RMSD channels of the seed's Table 6.2, in order.
@@ -81,6 +84,10 @@ pub fn built_in_criteria() -> Vec<(&'static str, Option<f64>)> {
     criteria
 }
 
+fn scotch() -> String {
+    "scotch".to_string()
+}
+
 /// Name of the study manifest in the study directory.
 pub const MANIFEST_FILE: &str = "study.json";
 
@@ -96,6 +103,10 @@ pub struct StudySettings {
     pub tol: f64,
     pub max_iter: u32,
     pub mesh_sequence: Vec<usize>,
+    /// MUMPS's ordering (`scotch`, or `amf` with `--legacy-solver`); studies written before
+    /// this field existed used `scotch`.
+    #[serde(default = "scotch")]
+    pub ordering: String,
     pub starts: usize,
     pub seed: u64,
     pub perturbation_scale: f64,
@@ -185,6 +196,7 @@ impl Entry {
             dir,
             guess,
             max_iter: self.max_iter(o),
+            legacy_solver: o.legacy_solver,
         }
     }
 }
@@ -323,6 +335,7 @@ fn solve_scans(
                 dir: work.join(&point.label),
                 guess,
                 max_iter: o.criterion_max_iter,
+                legacy_solver: o.legacy_solver,
             });
             which.push(i);
         }
@@ -417,9 +430,18 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
         scheme: crate::transcription::Scheme::HermiteSimpson
             .name()
             .to_string(),
-        tol: crate::commands::solve::DEFAULT_TOL,
+        tol: if o.legacy_solver {
+            crate::commands::solve::LEGACY_TOL
+        } else {
+            crate::commands::solve::DEFAULT_TOL
+        },
         max_iter: STUDY_MAX_ITER,
-        mesh_sequence: crate::solve::default_mesh_sequence(o.nodes),
+        mesh_sequence: if o.legacy_solver {
+            Vec::new()
+        } else {
+            crate::solve::default_mesh_sequence(o.nodes)
+        },
+        ordering: if o.legacy_solver { "amf" } else { "scotch" }.to_string(),
         starts: o.starts,
         seed: o.seed,
         perturbation_scale: super::starts::PERTURBATION_SCALE,
@@ -1124,6 +1146,13 @@ fn report(
         (-settings.perturbation_scale).exp(),
         settings.perturbation_scale.exp()
     );
+    if settings.ordering == "amf" {
+        let _ = writeln!(
+            md,
+            "Solved with the solver settings of pedalopt before 2026-12-15 (`--legacy-solver`: tolerance {:e}, MUMPS AMF ordering, one cold solve per criterion on the final mesh), for measuring today's speed-up side by side.\n",
+            settings.tol
+        );
+    }
     let _ = writeln!(
         md,
         "## RMSD against the reference and metabolic power (seed Table 6.2 form)\n"

@@ -436,6 +436,7 @@ fn solve_into(sweep: &SweepDir, job: &Job, out: &Path) -> Result<bool, String> {
             }
         },
         max_iter: plan.max_iter,
+        legacy_solver: false,
     };
     crate::studies::report::solve_job(&solve).map_err(|e| e.to_string())?;
     let summary: crate::commands::solve::SolveSummary =

@@ -133,12 +133,27 @@ pub const DEFAULT_TOL: f64 = 1e-8;
 ///   (STRESS10) iterations; with scaling 0 it is on a par with monotone (ACT10 121,
 ///   TRACKING 82, STRESS10 108 vs 113, 72, 109 iterations).
 pub fn default_ipopt(tol: f64, max_iter: u32) -> IpoptSettings {
+    default_ipopt_with(tol, max_iter, Ordering::default())
+}
+
+/// Ipopt's convergence tolerance of pedalopt before 2026-12-15 ([`legacy_ipopt`]).
+pub const LEGACY_TOL: f64 = 1e-6;
+
+/// The solver settings of pedalopt before 2026-12-15: [`default_ipopt`] with tolerance
+/// [`LEGACY_TOL`] and MUMPS's AMF ordering. With one cold solve on the final mesh (no mesh
+/// sequence) they are the "old defaults" the speed-ups are measured against, side by side
+/// with today's (`cargo bench --bench collocation`, `pedalopt study one --legacy-solver`).
+pub fn legacy_ipopt(max_iter: u32) -> IpoptSettings {
+    default_ipopt_with(LEGACY_TOL, max_iter, Ordering::Amf)
+}
+
+fn default_ipopt_with(tol: f64, max_iter: u32, ordering: Ordering) -> IpoptSettings {
     IpoptSettings {
         tol,
         max_iter,
         mu_strategy: crate::solver::MuStrategy::Monotone,
         ..IpoptSettings::default()
     }
-    .with_int_option("mumps_pivot_order", Ordering::default().pivot_order())
+    .with_int_option("mumps_pivot_order", ordering.pivot_order())
     .with_int_option("mumps_permuting_scaling", 0)
 }
