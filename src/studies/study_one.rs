@@ -926,6 +926,20 @@ fn cross_check(
 /// The command line that made the study (for the report).
 fn command_line(o: &StudyOneOptions) -> String {
     let mut c = format!("pedalopt study one --out {}", o.out.display());
+    // Options at their command-line defaults (N = 50, 150 annealing evaluations, seed 1) are
+    // left out.
+    if o.nodes != 50 {
+        let _ = write!(c, " --nodes {}", o.nodes);
+    }
+    if o.anneal_evaluations != 150 {
+        let _ = write!(c, " --anneal-evaluations {}", o.anneal_evaluations);
+    }
+    if o.seed != 1 {
+        let _ = write!(c, " --seed {}", o.seed);
+    }
+    if o.legacy_solver {
+        c.push_str(" --legacy-solver");
+    }
     for f in &o.criteria {
         let _ = write!(c, " --criterion {}", f.display());
     }
@@ -1009,7 +1023,7 @@ fn report(
         command_line(o),
         crate::commands::tool_version(),
         o.nodes,
-        crate::commands::solve::DEFAULT_TOL,
+        settings.tol,
         o.starts,
         if o.starts == 1 { "" } else { "s" },
         o.seed,
