@@ -225,6 +225,41 @@ impl PathPolynomial {
     }
 }
 
+impl PathPolynomial {
+    /// `self` with every coefficient of `joint`'s terms multiplied by `factor` (the moment-arm
+    /// scale of [`parameter`]: the moment arm about `joint` is multiplied by `factor` at every
+    /// angle, the other joints' are unchanged because no monomial mixes joints).
+    pub fn scaled(&self, joint: Joint, factor: f64) -> PathPolynomial {
+        let mut out = self.clone();
+        out.coefficients[joint as usize]
+            .iter_mut()
+            .for_each(|c| *c *= factor);
+        out
+    }
+
+    /// Derivatives of [`PathPolynomial::evaluate`]'s values with respect to a factor c
+    /// multiplying every coefficient of `joint`'s terms ([`PathPolynomial::scaled`]), at
+    /// c = 1. The path is linear in c, so with p_j(θ_j) = Σ_k c_jk θ_j^k the joint's part:
+    /// `∂L/∂c = p_j(θ_j)`, `∂r_j/∂c = −p_j′ = r_j`, `∂(∂r_j/∂θ_j)/∂c = ∂r_j/∂θ_j`,
+    /// `∂(∂²r_j/∂θ_j²)/∂c = ∂²r_j/∂θ_j²`, and every other joint's entries are 0 (the polynomial
+    /// is separable: no cross-monomials, so the other moment arms do not move). Returned as
+    /// [`PathValues`] whose fields are these derivatives (zero for a joint not crossed).
+    pub fn joint_scale_derivative(&self, joint: Joint, theta: &[f64; 3]) -> PathValues {
+        let j = joint as usize;
+        let (p, dp, ddp, dddp) = Self::joint_terms(&self.coefficients[j], theta[j]);
+        let mut out = PathValues {
+            length: p,
+            moment_arm: [0.0; 3],
+            moment_arm_derivative: [0.0; 3],
+            moment_arm_second_derivative: [0.0; 3],
+        };
+        out.moment_arm[j] = -dp;
+        out.moment_arm_derivative[j] = -ddp;
+        out.moment_arm_second_derivative[j] = -dddp;
+        out
+    }
+}
+
 /// Output of [`PathPolynomial::evaluate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathValues {
@@ -272,7 +307,13 @@ pub struct MuscleParams {
     /// Physiological volume [m³] = F_max L_opt / σ.
     pub volume: f64,
     pub min_excitation: f64,
+    /// The MTU length polynomial (with any moment-arm scale applied: `path` is the model
+    /// file's polynomial with joint j's coefficients times `moment_arm_scale[j]`).
     pub path: PathPolynomial,
+    /// Moment-arm scale per joint (hip, knee, ankle) that `path` carries relative to the model
+    /// file's polynomial: 1 for a model as loaded; set by [`ModelParameter::with_value`] for
+    /// the `moment_arm_scale` parameters ([`parameter`]).
+    pub moment_arm_scale: [f64; 3],
 }
 
 /// Umberger et al. 2003 energetics constants shared by all muscles.
@@ -473,6 +514,55 @@ mod tests {
         let knee = -0.03 * 1.3 + 0.004 * 1.69 - 0.0002 * 1.3f64.powi(4);
         let hip = 0.01 * 0.7 - 0.02 * 0.49 + 0.003 * 0.343 + 0.0004 * 0.2401;
         assert!((v.length - (0.3 + hip + knee)).abs() < 1e-14);
+    }
+
+    /// [`PathPolynomial::joint_scale_derivative`] against central differences of
+    /// [`PathPolynomial::evaluate`] of [`PathPolynomial::scaled`] over the factor, for every
+    /// joint of a biarticular path (and a joint it does not cross).
+    #[test]
+    fn path_joint_scale_derivative_matches_central_differences() {
+        let p = PathPolynomial {
+            a0: 0.3,
+            coefficients: [
+                vec![0.01, -0.02, 0.003, 0.0004],
+                vec![-0.03, 0.004, 0.0, -0.0002],
+                vec![],
+            ],
+        };
+        let th = [0.7, 1.3, 0.1];
+        for joint in Joint::ALL {
+            let d = p.joint_scale_derivative(joint, &th);
+            let at = |c: f64| p.scaled(joint, c).evaluate(&th);
+            let fd = |f: &dyn Fn(&PathValues) -> f64| central_difference(|c| f(&at(c)), 1.0);
+            assert_derivative("length", d.length, fd(&|v| v.length), 1e-8);
+            for j in 0..3 {
+                assert_derivative(
+                    "moment arm",
+                    d.moment_arm[j],
+                    fd(&|v| v.moment_arm[j]),
+                    1e-8,
+                );
+                assert_derivative(
+                    "moment arm derivative",
+                    d.moment_arm_derivative[j],
+                    fd(&|v| v.moment_arm_derivative[j]),
+                    1e-8,
+                );
+                assert_derivative(
+                    "moment arm second derivative",
+                    d.moment_arm_second_derivative[j],
+                    fd(&|v| v.moment_arm_second_derivative[j]),
+                    1e-8,
+                );
+            }
+            // The moment arm about the scaled joint scales exactly; the others do not move.
+            let v = p.evaluate(&th);
+            let v2 = p.scaled(joint, 1.7).evaluate(&th);
+            for j in 0..3 {
+                let expect = if j == joint as usize { 1.7 } else { 1.0 } * v.moment_arm[j];
+                assert!((v2.moment_arm[j] - expect).abs() < 1e-15, "{joint:?} {j}");
+            }
+        }
     }
 
     #[test]

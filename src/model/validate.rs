@@ -563,6 +563,7 @@ pub(super) fn resolve(file: ModelFile) -> Model {
                     a0: path.a0,
                     coefficients: [coeff(&path.hip), coeff(&path.knee), coeff(&path.ankle)],
                 },
+                moment_arm_scale: [1.0; 3],
             }
         })
         .collect();

@@ -55,6 +55,7 @@ pub(crate) mod tests {
                 a0: 0.45,
                 coefficients: [vec![], vec![0.01], vec![]],
             },
+            moment_arm_scale: [1.0; 3],
         }
     }
 
