@@ -206,16 +206,36 @@ fn check(criterion: &str, params: &[ModelParameter]) {
     assert!(failures.is_empty(), "{criterion}:\n{}", failures.join("\n"));
 }
 
-/// Every parameter of the standard model, with a criterion whose terms depend on F_max
-/// (metabolic energy) and on the cadence (crank-speed deviation).
+/// The moment-arm scales of uniarticular (VAST knee, SOLE ankle) and biarticular muscles
+/// (RECT hip and knee, GAST knee and ankle) are among `params`.
+fn assert_moment_arm_scales_included(model: &Model, params: &[ModelParameter]) {
+    for name in [
+        "VAST.moment_arm_scale.knee",
+        "SOLE.moment_arm_scale.ankle",
+        "RECT.moment_arm_scale.hip",
+        "RECT.moment_arm_scale.knee",
+        "GAST.moment_arm_scale.knee",
+        "GAST.moment_arm_scale.ankle",
+    ] {
+        let p = ModelParameter::parse(name, model).unwrap();
+        assert!(params.contains(&p), "{name} is not checked");
+    }
+}
+
+/// Every parameter of the standard model (the moment-arm scales of every muscle and joint it
+/// crosses among them), with a criterion whose terms depend on F_max (metabolic energy) and on
+/// the cadence (crank-speed deviation).
 #[test]
 fn smooth_energy_nlp_parameter_derivatives_match_central_differences() {
     let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
-    check("SMOOTH-ENERGY", &ModelParameter::all(&model));
+    let params = ModelParameter::all(&model);
+    assert_moment_arm_scales_included(&model, &params);
+    check("SMOOTH-ENERGY", &params);
 }
 
 /// The tracking criterion (normalised per revolution, so cadence enters) and the
-/// activation criterion, on the frame and task parameters and one muscle's.
+/// activation criterion, on the frame and task parameters, one muscle's F_max and time
+/// constants, and every muscle's L_s, L_opt and moment-arm scales.
 #[test]
 fn tracking_and_activation_nlp_parameter_derivatives_match_central_differences() {
     let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
@@ -232,11 +252,13 @@ fn tracking_and_activation_nlp_parameter_derivatives_match_central_differences()
                 | ModelParameter::DeactivationTime(_)
         )
     }));
+    assert_moment_arm_scales_included(&model, &params);
     check("TRACKING", &params);
     check("ACT", &params);
 }
 
-/// The stress criterion, whose term depends on the tendon slack and optimal fibre lengths.
+/// The stress criterion, whose term depends on the tendon slack and optimal fibre lengths and
+/// (through the MTU length) on the moment-arm scales.
 #[test]
 fn stress_nlp_parameter_derivatives_match_central_differences() {
     let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
@@ -248,6 +270,11 @@ fn stress_nlp_parameter_derivatives_match_central_differences() {
             ]
         })
         .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
+        .chain(
+            ModelParameter::all(&model)
+                .into_iter()
+                .filter(|p| matches!(p, ModelParameter::MomentArmScale(..))),
+        )
         .collect();
     check("STRESS", &params);
 }

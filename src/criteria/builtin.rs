@@ -342,23 +342,24 @@ impl Criterion for Stress {
         }
     }
     /// F/F_max = f_SE(l̃, L_MTU) does not depend on F_max; of the parameters here only a
-    /// tendon slack length or an optimal fibre length q moves it: with s = F/F_max and
-    /// k = e s^(e−1)/F_max, ∂g/∂q = k F_q and
+    /// tendon slack length, an optimal fibre length or a moment-arm scale q moves it: with
+    /// s = F/F_max and k = e s^(e−1)/F_max, ∂g/∂q = k F_q and
     /// ∂(k ∂F/∂z)/∂q = e(e−1) s^(e−2) F_q/F_max² ∂F/∂z + k ∂²F/∂z∂q
     /// ([`crate::muscle::contraction::tendon_parameter_derivatives`]), for that muscle's legs.
+    /// A moment-arm scale moves F through L only: F_q = F_L ∂L/∂q, ∂F_z/∂q = F_zL ∂L/∂q
+    /// ([`crate::muscle::contraction::tendon_force_hessian`]), and the ψ entries
+    /// `∂F/∂L ∂L/∂ψ_k` also through ∂(∂L/∂ψ_k)/∂q
+    /// ([`ModelParameter::moment_arm_scale_path_derivative`]).
     fn parameter_derivative(
         &self,
         p: &PointState,
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        let (muscle, which) = match param {
-            ModelParameter::TendonSlackLength(m) => {
-                (m, crate::muscle::contraction::TendonLength::Slack)
-            }
-            ModelParameter::OptimalLength(m) => {
-                (m, crate::muscle::contraction::TendonLength::OptimalFibre)
-            }
+        let muscle = match param {
+            ModelParameter::TendonSlackLength(m)
+            | ModelParameter::OptimalLength(m)
+            | ModelParameter::MomentArmScale(m, _) => m,
             _ => return independent(grad),
         };
         grad.iter_mut().for_each(|d| *d = 0.0);
@@ -375,22 +376,49 @@ impl Criterion for Stress {
             }
             let ev = &p.muscles[id];
             let path = &p.paths[id / n][id % n];
-            let d = crate::muscle::contraction::tendon_parameter_derivatives(
-                mp,
-                which,
-                p.fibre_length(id),
-                path.length,
-            );
+            // ∂F/∂q, ∂(∂F/∂(l̃, L))/∂q and, for a moment-arm scale, the path's derivative
+            // (∂L/∂ψ_k moves with the moment arms).
+            let (d_force, d_partials, dpath) = match param {
+                ModelParameter::MomentArmScale(..) => {
+                    let (_, dpath) = param
+                        .moment_arm_scale_path_derivative(&p.system.model, &p.beta[id / n])
+                        .expect("a moment-arm scale");
+                    let h = tendon_force_hessian(mp, p.fibre_length(id), path.length);
+                    let dl = dpath.length;
+                    (
+                        ev.d_tendon_force[1] * dl,
+                        [h[0][1] * dl, h[1][1] * dl],
+                        Some(dpath),
+                    )
+                }
+                _ => {
+                    let which = if matches!(param, ModelParameter::TendonSlackLength(_)) {
+                        crate::muscle::contraction::TendonLength::Slack
+                    } else {
+                        crate::muscle::contraction::TendonLength::OptimalFibre
+                    };
+                    let d = crate::muscle::contraction::tendon_parameter_derivatives(
+                        mp,
+                        which,
+                        p.fibre_length(id),
+                        path.length,
+                    );
+                    (d.tendon_force, d.d_tendon_force, None)
+                }
+            };
             let s = ev.tendon_force / mp.max_force;
             let k = e * s.powf(e - 1.0) / mp.max_force;
-            let k_q =
-                e * (e - 1.0) * s.powf(e - 2.0) * d.tendon_force / (mp.max_force * mp.max_force);
-            g += k * d.tendon_force;
-            grad[c] = k_q * ev.d_tendon_force[0] + k * d.d_tendon_force[0];
+            let k_q = e * (e - 1.0) * s.powf(e - 2.0) * d_force / (mp.max_force * mp.max_force);
+            g += k * d_force;
+            grad[c] = k_q * ev.d_tendon_force[0] + k * d_partials[0];
             c += 1;
             for kk in psi {
-                grad[c] = (k_q * ev.d_tendon_force[1] + k * d.d_tendon_force[1])
-                    * length_psi_derivative(path, kk);
+                let dlk = dpath
+                    .as_ref()
+                    .map_or(0.0, |dp| length_psi_derivative(dp, kk));
+                grad[c] = (k_q * ev.d_tendon_force[1] + k * d_partials[1])
+                    * length_psi_derivative(path, kk)
+                    + k * ev.d_tendon_force[1] * dlk;
                 c += 1;
             }
         }
@@ -699,8 +727,9 @@ impl Criterion for ForceRate {
         }
     }
     /// Ḟ/F_max does not depend on F_max, time constants, the frame or the task; its
-    /// derivatives with respect to a tendon slack length or an optimal fibre length are not
-    /// provided (`None`: `pedalopt sensitivity` refuses them for a criterion with this term).
+    /// derivatives with respect to a tendon slack length, an optimal fibre length or a
+    /// moment-arm scale are not provided (`None`: `pedalopt sensitivity` refuses them for a
+    /// criterion with this term, and `--params all` leaves them out and names them).
     fn parameter_derivative(
         &self,
         _p: &PointState,
@@ -709,7 +738,9 @@ impl Criterion for ForceRate {
     ) -> Option<f64> {
         if matches!(
             param,
-            ModelParameter::TendonSlackLength(_) | ModelParameter::OptimalLength(_)
+            ModelParameter::TendonSlackLength(_)
+                | ModelParameter::OptimalLength(_)
+                | ModelParameter::MomentArmScale(..)
         ) {
             return None;
         }

@@ -199,7 +199,9 @@ fn parameter_derivatives_match_central_differences() {
                 let refused = kind == "force_rate"
                     && matches!(
                         param,
-                        ModelParameter::TendonSlackLength(_) | ModelParameter::OptimalLength(_)
+                        ModelParameter::TendonSlackLength(_)
+                            | ModelParameter::OptimalLength(_)
+                            | ModelParameter::MomentArmScale(..)
                     );
                 let Some(dg) = term.parameter_derivative(&ps, param, &mut dgrad) else {
                     assert!(refused, "{kind}: no derivative for {param:?}");

@@ -14,6 +14,7 @@
 //! | `<MUSCLE>.deactivation_time` | deactivation time constant T_deact (both legs) | s |
 //! | `<MUSCLE>.tendon_slack_length` | tendon slack length L_s (both legs) | m |
 //! | `<MUSCLE>.optimal_length` | optimal fibre length L_opt (both legs); mass and volume ∝ L_opt | m |
+//! | `<MUSCLE>.moment_arm_scale.<joint>` | moment-arm scale s of the muscle's path about `hip`, `knee` or `ankle`, for the joints it crosses (both legs); 1 as loaded (below) | 1 |
 //! | `crank_length` | crank length | m |
 //! | `hip_to_crank_distance` | distance d from the crank axis to the hip; hip = d (−cos α, sin α) | m |
 //! | `seat_tube_angle` | seat-tube angle α above horizontal | deg |
@@ -27,10 +28,43 @@
 //! changes k by `k' = k (P'/P) (c/c')^e`, so the task stays "P watts at c rpm"; with k held
 //! fixed a 1 % change of cadence would move the load's power by 3 %, out of the ±1 % band.
 //!
-//! Not (yet) available: path-polynomial moment-arm scales and segment lengths; naming one is
-//! an [`UnknownParameter`] error that lists what is.
+//! # Moment-arm scales
+//!
+//! A muscle's MTU length is the separable polynomial `L(β) = a0 + Σ_j P_j(β_j)`,
+//! `P_j(β_j) = Σ_k c_jk β_j^k` ([`super::PathPolynomial`]), and its moment arm about joint j is
+//! `r_j = −∂L/∂β_j = −P_j′(β_j)`. The parameter `<MUSCLE>.moment_arm_scale.<joint>` = s is the
+//! path polynomial's coefficients expressed as a moment-arm scale per joint: every coefficient
+//! of a monomial containing β_joint (the c_joint,k, k ≥ 1) is multiplied by s, a0 and the other
+//! joints' coefficients stay. Hence, at every angle,
+//! - the moment arm about that joint is s times the file's (`r_joint = −s P_joint′`), and
+//!   `∂r_joint/∂β_joint` scales by s too;
+//! - the MTU length changes by `(s − 1) P_joint(β_joint)`, so the tendon's extension (and
+//!   force) at fixed fibre state changes with it: the path is not only rescaled in its moment
+//!   arm but lengthened or shortened wherever `P_joint ≠ 0` (P_joint(0) = 0: the length at
+//!   β_joint = 0 is kept);
+//! - the moment arms about the muscle's other joints do not change: the polynomials of the
+//!   model files have no cross-monomials (β_hip β_knee …), so a biarticular muscle's two
+//!   scales are independent; for a path with cross-monomials a scale would move the other
+//!   joint's moment arm by (s − 1) ∂(cross part)/∂β_other — not a case of this model.
+//!
+//! The derivatives at s: `∂L/∂s = P_joint(β)/s` with P_joint the model's (scaled) part, i.e. the
+//! file's part, and `∂r_joint/∂s = r_joint/s`, `∂(∂r_joint/∂β)/∂s = (∂r_joint/∂β)/s`
+//! ([`super::PathPolynomial::joint_scale_derivative`],
+//! [`ModelParameter::moment_arm_scale_path_derivative`]).
+//!
+//! Representation: a model stores the scaled coefficients in `MuscleParams::path` and the
+//! scale they carry relative to the file in `MuscleParams::moment_arm_scale` (1 as loaded);
+//! [`ModelParameter::value`] is that recorded scale and [`ModelParameter::with_value`] sets it,
+//! multiplying the coefficients by s_new/s_old. The elasticity (s/m) dm/ds at the loaded model
+//! is dm/ds / m: the % change of the outcome per % change of the moment arm. Only positive
+//! finite scales are accepted; a joint the muscle does not cross has no scale (an
+//! [`UnknownParameter`] error listing the available names). The path-fit ranges and the
+//! model file (`Model::file`) are not changed.
+//!
+//! Not (yet) available: segment lengths; naming one is an [`UnknownParameter`] error that lists
+//! what is.
 
-use super::Model;
+use super::{Joint, Model, PathValues};
 
 /// One scalar parameter of a model (table in the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -45,6 +79,8 @@ pub enum ModelParameter {
     TendonSlackLength(usize),
     /// Optimal fibre length of muscle `m` [m].
     OptimalLength(usize),
+    /// Moment-arm scale of muscle `m`'s path about a joint it crosses [1] (module docs).
+    MomentArmScale(usize, Joint),
     CrankLength,
     HipToCrankDistance,
     SeatTubeAngle,
@@ -85,8 +121,8 @@ const GLOBAL: [(&str, ModelParameter); 5] = [
 ];
 
 impl ModelParameter {
-    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, L_s, L_opt, then the
-    /// frame and task.
+    /// Every parameter of `model`: per muscle F_max, T_act, T_deact, L_s, L_opt, the
+    /// moment-arm scales of the joints each muscle crosses, then the frame and task.
     pub fn all(model: &Model) -> Vec<ModelParameter> {
         let mut out = Vec::new();
         for m in 0..model.muscles.len() {
@@ -102,6 +138,7 @@ impl ModelParameter {
         for m in 0..model.muscles.len() {
             out.push(ModelParameter::OptimalLength(m));
         }
+        out.extend(moment_arm_scales(model));
         out.extend(GLOBAL.iter().map(|(_, p)| *p));
         out
     }
@@ -120,6 +157,12 @@ impl ModelParameter {
                     .collect::<Vec<_>>()
                     .join(", "),
                 GLOBAL.map(|(n, _)| n).join(", ")
+            ) + &format!(
+                "; moment-arm scales of the joints each muscle crosses: {}",
+                moment_arm_scales(model)
+                    .map(|p| p.name(model))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         };
         if let Some((_, p)) = GLOBAL.iter().find(|(n, _)| *n == name) {
@@ -137,7 +180,14 @@ impl ModelParameter {
             "deactivation_time" => Ok(ModelParameter::DeactivationTime(m)),
             "tendon_slack_length" => Ok(ModelParameter::TendonSlackLength(m)),
             "optimal_length" => Ok(ModelParameter::OptimalLength(m)),
-            _ => Err(unknown()),
+            _ => {
+                let joint = field
+                    .strip_prefix("moment_arm_scale.")
+                    .and_then(Joint::from_name)
+                    .filter(|&j| model.muscles[m].path.crosses(j))
+                    .ok_or_else(unknown)?;
+                Ok(ModelParameter::MomentArmScale(m, joint))
+            }
         }
     }
 
@@ -150,6 +200,9 @@ impl ModelParameter {
             ModelParameter::DeactivationTime(m) => format!("{}.deactivation_time", muscle(m)),
             ModelParameter::TendonSlackLength(m) => format!("{}.tendon_slack_length", muscle(m)),
             ModelParameter::OptimalLength(m) => format!("{}.optimal_length", muscle(m)),
+            ModelParameter::MomentArmScale(m, j) => {
+                format!("{}.moment_arm_scale.{}", muscle(m), j.name())
+            }
             p => GLOBAL
                 .iter()
                 .find(|(_, q)| *q == p)
@@ -169,6 +222,7 @@ impl ModelParameter {
             ModelParameter::SeatTubeAngle => "deg",
             ModelParameter::Cadence => "rpm",
             ModelParameter::PowerTarget => "W",
+            ModelParameter::MomentArmScale(..) => "1",
         }
     }
 
@@ -180,6 +234,7 @@ impl ModelParameter {
             ModelParameter::DeactivationTime(m) => model.muscles[m].deactivation_time,
             ModelParameter::TendonSlackLength(m) => model.muscles[m].tendon_slack_length,
             ModelParameter::OptimalLength(m) => model.muscles[m].optimal_length,
+            ModelParameter::MomentArmScale(m, j) => model.muscles[m].moment_arm_scale[j as usize],
             ModelParameter::CrankLength => model.crank_length,
             ModelParameter::HipToCrankDistance => hip_polar(model).0,
             ModelParameter::SeatTubeAngle => hip_polar(model).1.to_degrees(),
@@ -244,6 +299,19 @@ impl ModelParameter {
                 mp.mass *= ratio;
                 mp.volume *= ratio;
             }
+            ModelParameter::MomentArmScale(m, j) => {
+                if !positive {
+                    return Err(invalid("a moment-arm scale must be positive and finite"));
+                }
+                let mp = &mut out.muscles[m];
+                if !mp.path.crosses(j) {
+                    return Err(invalid("the muscle does not cross this joint"));
+                }
+                // The coefficients carry the recorded scale: multiply by s_new / s_old.
+                let ratio = value / mp.moment_arm_scale[j as usize];
+                mp.path = mp.path.scaled(j, ratio);
+                mp.moment_arm_scale[j as usize] = value;
+            }
             ModelParameter::CrankLength => {
                 if !positive {
                     return Err(invalid("the crank length must be positive and finite"));
@@ -293,6 +361,32 @@ impl ModelParameter {
         }
     }
 
+    /// For a moment-arm scale of muscle m: (m, ∂/∂s of its path values at joint angles `beta`)
+    /// in `model` (module docs): the model's path is linear in s, so the derivative is
+    /// [`super::PathPolynomial::joint_scale_derivative`] (∂/∂ of a factor on the model's
+    /// coefficients) divided by the scale s they already carry. `None` for other parameters.
+    pub fn moment_arm_scale_path_derivative(
+        &self,
+        model: &Model,
+        beta: &[f64; 3],
+    ) -> Option<(usize, PathValues)> {
+        let ModelParameter::MomentArmScale(m, j) = *self else {
+            return None;
+        };
+        let mp = &model.muscles[m];
+        let s = mp.moment_arm_scale[j as usize];
+        let d = mp.path.joint_scale_derivative(j, beta);
+        Some((
+            m,
+            PathValues {
+                length: d.length / s,
+                moment_arm: d.moment_arm.map(|v| v / s),
+                moment_arm_derivative: d.moment_arm_derivative.map(|v| v / s),
+                moment_arm_second_derivative: d.moment_arm_second_derivative.map(|v| v / s),
+            },
+        ))
+    }
+
     /// ∂hip/∂p for the frame parameters (zero for the others) [m per unit of p].
     pub fn hip_derivative(&self, model: &Model) -> [f64; 2] {
         let (d, alpha) = hip_polar(model);
@@ -305,6 +399,16 @@ impl ModelParameter {
             _ => [0.0, 0.0],
         }
     }
+}
+
+/// The moment-arm scales of `model`: per muscle, the joints it crosses (proximal first).
+fn moment_arm_scales(model: &Model) -> impl Iterator<Item = ModelParameter> + '_ {
+    model.muscles.iter().enumerate().flat_map(|(m, mp)| {
+        Joint::ALL
+            .into_iter()
+            .filter(|&j| mp.path.crosses(j))
+            .map(move |j| ModelParameter::MomentArmScale(m, j))
+    })
 }
 
 /// Hip position d (−cos α, sin α) (the model file's `geometry`, see `Model::hip`).
@@ -339,6 +443,92 @@ mod tests {
         assert!(e.to_string().contains("crank_length"), "{e}");
         assert!(ModelParameter::parse("NOPE.max_force", &m).is_err());
         assert!(ModelParameter::parse("seat", &m).is_err());
+        // Moment-arm scales: only for the joints a muscle crosses, the others named.
+        let rect = m.muscle_index("RECT").unwrap();
+        assert_eq!(
+            ModelParameter::parse("RECT.moment_arm_scale.hip", &m),
+            Ok(ModelParameter::MomentArmScale(rect, Joint::Hip))
+        );
+        assert!(
+            ModelParameter::all(&m).contains(&ModelParameter::MomentArmScale(rect, Joint::Knee))
+        );
+        for bad in [
+            "VAST.moment_arm_scale.hip",
+            "RECT.moment_arm_scale.ankle",
+            "RECT.moment_arm_scale.elbow",
+            "RECT.moment_arm_scale",
+        ] {
+            let e = ModelParameter::parse(bad, &m).unwrap_err();
+            let text = e.to_string();
+            assert!(text.contains(bad), "{text}");
+            assert!(text.contains("RECT.moment_arm_scale.hip"), "{text}");
+            assert!(text.contains("VAST.moment_arm_scale.knee"), "{text}");
+            assert!(!e.available.contains("VAST.moment_arm_scale.hip"), "{text}");
+        }
+        let n_scales = m
+            .muscles
+            .iter()
+            .map(|mp| Joint::ALL.iter().filter(|&&j| mp.path.crosses(j)).count())
+            .sum::<usize>();
+        let listed = ModelParameter::all(&m)
+            .into_iter()
+            .filter(|p| matches!(p, ModelParameter::MomentArmScale(..)))
+            .count();
+        assert_eq!(listed, n_scales);
+    }
+
+    /// A moment-arm scale multiplies the moment arm about its joint (not the others) and is
+    /// recorded; `moment_arm_scale_path_derivative` against central differences of the
+    /// changed model's path values, at the loaded scale 1 and at a scaled model.
+    #[test]
+    fn moment_arm_scales_scale_the_path_and_their_derivatives_match_central_differences() {
+        use crate::finite_diff::{assert_derivative, central_difference_step};
+        let m = model();
+        let rect = m.muscle_index("RECT").unwrap();
+        let p = ModelParameter::MomentArmScale(rect, Joint::Hip);
+        assert_eq!(p.value(&m), 1.0);
+        let beta = [0.9, 1.1, 0.05];
+        let base = m.muscles[rect].path.evaluate(&beta);
+        let m2 = p.with_value(&m, 1.25).unwrap();
+        assert_eq!(p.value(&m2), 1.25);
+        let v2 = m2.muscles[rect].path.evaluate(&beta);
+        assert!((v2.moment_arm[0] - 1.25 * base.moment_arm[0]).abs() < 1e-15);
+        assert_eq!(v2.moment_arm[1], base.moment_arm[1]);
+        // Setting the scale back restores the file's polynomial.
+        let m3 = p.with_value(&m2, 1.0).unwrap();
+        let v3 = m3.muscles[rect].path.evaluate(&beta);
+        assert!((v3.length - base.length).abs() < 1e-15);
+        for bad in [0.0, -1.0, f64::INFINITY] {
+            assert!(p.with_value(&m, bad).is_err());
+        }
+        for (mi, name, model) in [(rect, "RECT hip at 1", &m), (rect, "RECT hip at 1.25", &m2)] {
+            let (got, d) = p.moment_arm_scale_path_derivative(model, &beta).unwrap();
+            assert_eq!(got, mi);
+            let s = p.value(model);
+            let at = |v: f64| {
+                p.with_value(model, v).unwrap().muscles[mi]
+                    .path
+                    .evaluate(&beta)
+            };
+            let fd = |f: &dyn Fn(&PathValues) -> f64| {
+                central_difference_step(|v| f(&at(v)), s, 1e-4 * s)
+            };
+            assert_derivative(name, d.length, fd(&|v| v.length), 1e-8);
+            for j in 0..3 {
+                assert_derivative(name, d.moment_arm[j], fd(&|v| v.moment_arm[j]), 1e-8);
+                assert_derivative(
+                    name,
+                    d.moment_arm_derivative[j],
+                    fd(&|v| v.moment_arm_derivative[j]),
+                    1e-8,
+                );
+            }
+        }
+        assert!(
+            ModelParameter::MaxForce(0)
+                .moment_arm_scale_path_derivative(&m, &beta)
+                .is_none()
+        );
     }
 
     #[test]

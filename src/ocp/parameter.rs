@@ -12,6 +12,19 @@
 //!   the joint-moment rows through the tendon's extension
 //!   ([`crate::muscle::contraction::tendon_parameter_derivatives`]), both legs; the fibre
 //!   state l̃, ṽ is normalised by L_opt, so nothing else in the DAE moves.
+//! - `<MUSCLE>.moment_arm_scale.<joint>` s: the muscle's path (both legs) — its MTU length L
+//!   by `∂L/∂s = P_joint/s` and its moment arm about the joint by `∂r/∂s = r/s`
+//!   ([`ModelParameter::moment_arm_scale_path_derivative`]). L enters the force equilibrium
+//!   (rows 25…) and the tendon force F_SE(l̃, L) of the joint-moment rows of every joint the
+//!   muscle crosses; r enters the scaled joint's row; ∂L/∂ψ = −Σ_j r_j B_jk enters the
+//!   Jacobian of all of them. With ∂L/∂s = δL, ∂r_j/∂s = δr_j, ∂r_j′/∂s = δr_j′,
+//!   ∂(∂L/∂ψ_k)/∂s = δL_k = −Σ_j δr_j B_jk and R the equilibrium residual:
+//!   - equilibrium: `R_L δL`; over (a, l̃, ṽ) `R_zL δL`; over ψ_k `R_LL δL L_k + R_L δL_k`
+//!     (second derivatives from [`crate::muscle::contraction::contraction_hessian`]);
+//!   - joint moment `−r_j F`: `−(δr_j F + r_j F_L δL)`; over ψ_k
+//!     `−(δr_j′ B_jk F + r_j′ B_jk F_L δL + δr_j F_L L_k + r_j F_LL δL L_k + r_j F_L δL_k)`;
+//!     over l̃ `−(δr_j F_l̃ + r_j F_l̃L δL)` (F's second derivatives from
+//!     [`crate::muscle::contraction::tendon_force_hessian`]).
 //! - `crank_length` r: the pedal `P = σ r (sin θ, cos θ)` and its θ-derivatives are linear in
 //!   r, so the loop-closure rows' pedal parts and the crank row's `Σ P'·λ` change by
 //!   (part)/r.
@@ -25,8 +38,11 @@
 
 use super::{PedalingDae, rows};
 use crate::model::ModelParameter;
+use crate::model::PathValues;
 use crate::muscle::activation::activation_rate_time_derivatives;
-use crate::muscle::contraction::{TendonLength, tendon_parameter_derivatives};
+use crate::muscle::contraction::{
+    TendonLength, contraction_hessian, tendon_force_hessian, tendon_parameter_derivatives,
+};
 use crate::point::PointState;
 use crate::skeleton::kinematics::pedal;
 use crate::skeleton::{JOINT_MAP, Leg};
@@ -154,6 +170,59 @@ impl PedalingDae {
                     );
                 }
             }
+            ModelParameter::MomentArmScale(..) => {
+                for leg in Leg::BOTH {
+                    let li = leg as usize;
+                    let (m, dpath) = p
+                        .moment_arm_scale_path_derivative(model, &ps.beta[li])
+                        .expect("a moment-arm scale");
+                    let mp = &model.muscles[m];
+                    let id = sys.muscle_id(leg, m);
+                    let path = &ps.paths[li][m];
+                    let ev = &ps.muscles[id];
+                    let (a, lf, vf) = (
+                        x[l.activation + id],
+                        x[l.fibre_length + id],
+                        x[l.fibre_velocity + id],
+                    );
+                    let dl = dpath.length;
+                    // Force equilibrium R(a, l̃, ṽ, L(ψ; s)).
+                    let h = contraction_hessian(mp, a, lf, vf, path.length);
+                    let r = rows::MUSCLE + id;
+                    out.path.push((r, ev.d_residual[3] * dl));
+                    let cols = [
+                        l.activation + id,
+                        l.fibre_length + id,
+                        l.fibre_velocity + id,
+                    ];
+                    for (z, &c) in cols.iter().enumerate() {
+                        if h[z][3] != 0.0 {
+                            out.path_jacobian.push((r, c, h[z][3] * dl));
+                        }
+                    }
+                    for &k in &self.muscle_psi[m] {
+                        let lk = crate::point::length_psi_derivative(path, k);
+                        let dlk = crate::point::length_psi_derivative(&dpath, k);
+                        out.path_jacobian.push((
+                            r,
+                            crate::point::psi_column(l, li, k),
+                            h[3][3] * dl * lk + ev.d_residual[3] * dlk,
+                        ));
+                    }
+                    // Joint moments: F_SE(l̃, L(ψ; s)) at fixed moment arms, then the moment
+                    // arms' own change.
+                    let fh = tendon_force_hessian(mp, lf, path.length);
+                    self.push_joint_moment_derivative(
+                        ps,
+                        leg,
+                        m,
+                        ev.d_tendon_force[1] * dl,
+                        [fh[0][1] * dl, fh[1][1] * dl],
+                        out,
+                    );
+                    self.push_moment_arm_derivative(ps, leg, m, &dpath, out);
+                }
+            }
             ModelParameter::CrankLength => {
                 let r_crank = model.crank_length;
                 let (th, dth, ddth) = (x[l.q], x[l.v], x[l.acc]);
@@ -228,6 +297,49 @@ impl PedalingDae {
             }
         }
         Ok(())
+    }
+
+    /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg` through its path's
+    /// derivative `dpath` (∂/∂p of the moment arms, their θ-derivatives and hence of ∂L/∂ψ) at
+    /// fixed tendon force (its change through the length is
+    /// [`Self::push_joint_moment_derivative`]'s): `−δr_j F`, over ψ_k
+    /// `−(δr_j′ B_jk F + δr_j F_L L_k + r_j F_L δL_k)`, over l̃ `−δr_j F_l̃`.
+    fn push_moment_arm_derivative(
+        &self,
+        ps: &PointState,
+        leg: Leg,
+        m: usize,
+        dpath: &PathValues,
+        out: &mut PointParameterDerivative,
+    ) {
+        let l = &self.layout;
+        let li = leg as usize;
+        let i0 = leg.first_coordinate();
+        let id = self.system.muscle_id(leg, m);
+        let path = &ps.paths[li][m];
+        let ev = &ps.muscles[id];
+        let (f, [f_l, f_cap]) = (ev.tendon_force, ev.d_tendon_force);
+        for j in 0..3 {
+            if !self.joint_muscles[j].contains(&m) {
+                continue;
+            }
+            let r = rows::TORQUE + 3 * li + j;
+            if dpath.moment_arm[j] != 0.0 {
+                out.path.push((r, -dpath.moment_arm[j] * f));
+                out.path_jacobian
+                    .push((r, l.fibre_length + id, -dpath.moment_arm[j] * f_l));
+            }
+            for k in 0..3 {
+                let lk = crate::point::length_psi_derivative(path, k);
+                let dlk = crate::point::length_psi_derivative(dpath, k);
+                let v = -(dpath.moment_arm_derivative[j] * JOINT_MAP[j][k] * f
+                    + dpath.moment_arm[j] * f_cap * lk
+                    + path.moment_arm[j] * f_cap * dlk);
+                if v != 0.0 {
+                    out.path_jacobian.push((r, l.q + i0 + k, v));
+                }
+            }
+        }
     }
 
     /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg`, given ∂F_SE/∂p
