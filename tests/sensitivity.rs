@@ -65,12 +65,13 @@ fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
 }
 
 /// The predicted derivatives of the objective, the metabolic power and the force
-/// effectiveness match re-solves at p (1 ± 0.1 %) within 5 % for a muscle, a frame and a task
-/// parameter where the derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16.
+/// effectiveness match re-solves at p (1 ± 0.1 %) within 5 % for two muscle parameters (an
+/// F_max and a biarticular muscle's moment-arm scale), a frame and a task parameter where the
+/// derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16.
 #[test]
 fn predictions_match_re_solves_at_small_n() {
     let dir = temp_dir("validate");
-    let params = "VAST.max_force,seat_tube_angle,cadence";
+    let params = "VAST.max_force,RECT.moment_arm_scale.hip,seat_tube_angle,cadence";
     let mut table = Vec::new();
     for criterion in ["ACT", "ENERGY", "TRACKING"] {
         let sol = solve(&dir, criterion, "16", &[]);
@@ -164,6 +165,26 @@ fn bad_input_is_refused_with_named_errors() {
         "{}",
         stderr(&o)
     );
+    // A moment-arm scale of a joint the muscle does not cross, or of no joint, likewise.
+    for bad in ["VAST.moment_arm_scale.hip", "RECT.moment_arm_scale.elbow"] {
+        let o = pedalopt([
+            "sensitivity",
+            sol.to_str().unwrap(),
+            "--params",
+            bad,
+            "--out",
+            dir.join("c").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = stderr(&o);
+        assert!(
+            e.contains(bad)
+                && e.contains("VAST.moment_arm_scale.knee")
+                && e.contains("RECT.moment_arm_scale.hip"),
+            "{e}"
+        );
+        assert!(!dir.join("c").exists(), "no result directory for {bad}");
+    }
     let o = pedalopt([
         "sensitivity",
         sol.to_str().unwrap(),
@@ -203,9 +224,21 @@ fn bad_input_is_refused_with_named_errors() {
         "{}",
         summary["kkt"]
     );
-    // Every parameter of the model appears in the CSV with every outcome.
+    // Every parameter of the model (the moment-arm scales among them: the stress criterion
+    // has their derivatives) appears in the CSV with every outcome.
     let csv = std::fs::read_to_string(out.join("sensitivities.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 50 * 4);
+    let model = pedalopt::model::Model::load(std::path::Path::new("models/standard.toml")).unwrap();
+    let all = pedalopt::model::ModelParameter::all(&model);
+    assert!(all.len() > 50, "{} parameters", all.len());
+    assert_eq!(csv.lines().count(), 1 + all.len() * 4);
+    for p in &all {
+        let name = format!("{},", p.name(&model));
+        assert_eq!(
+            csv.lines().filter(|l| l.starts_with(&name)).count(),
+            4,
+            "{name}"
+        );
+    }
     // Not overwritten without --force.
     let o = pedalopt([
         "sensitivity",
