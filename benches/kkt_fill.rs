@@ -115,8 +115,9 @@ impl Structure {
         self.gone_rows.insert(r);
     }
 
-    /// (order of the KKT matrix, nonzeros of its lower triangle, nonzeros of L, flops).
-    fn fill(&self) -> (usize, usize, usize, f64) {
+    /// (order of the KKT matrix, nonzeros of its lower triangle, nonzeros of L and flops:
+    /// the lowest and the median over [`PERMUTATIONS`] orderings).
+    fn fill(&self) -> (usize, usize, [f64; 2], [f64; 2]) {
         let mut col_index = vec![usize::MAX; self.n];
         let mut k = 0;
         for (j, slot) in col_index.iter_mut().enumerate() {
@@ -145,32 +146,77 @@ impl Structure {
             row_index += 1;
         }
         let order = row_index;
-        let triplets: Vec<Triplet<usize, usize, f64>> = entries
-            .iter()
-            .map(|&(r, c)| Triplet::new(r, c, 1.0))
-            .collect();
-        let lower = SparseColMat::<usize, f64>::try_new_from_triplets(order, order, &triplets)
-            .expect("KKT structure");
-        let symbolic = factorize_symbolic_cholesky(
-            lower.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-                ..Default::default()
-            },
+        let mut nnz = Vec::new();
+        let mut flops = Vec::new();
+        for k in 0..PERMUTATIONS {
+            // AMD breaks ties by the input order, and on these matrices its result moves by
+            // tens of per cent with it: each ordering starts from a different symmetric
+            // permutation of the matrix (the first: the NLP's own order), and the table gives
+            // the lowest and the median.
+            let perm = permutation(order, k as u64);
+            let triplets: Vec<Triplet<usize, usize, f64>> = entries
+                .iter()
+                .map(|&(r, c)| {
+                    let (a, b) = (perm[r], perm[c]);
+                    Triplet::new(a.max(b), a.min(b), 1.0)
+                })
+                .collect();
+            let lower = SparseColMat::<usize, f64>::try_new_from_triplets(order, order, &triplets)
+                .expect("KKT structure");
+            let symbolic = factorize_symbolic_cholesky(
+                lower.symbolic(),
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                CholeskySymbolicParams {
+                    supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                    ..Default::default()
+                },
+            )
+            .expect("symbolic factorisation");
+            let f: f64 = match symbolic.raw() {
+                SymbolicCholeskyRaw::Simplicial(s) => s
+                    .col_ptr()
+                    .windows(2)
+                    .map(|w| ((w[1] - w[0]) as f64).powi(2))
+                    .sum(),
+                SymbolicCholeskyRaw::Supernodal(_) => unreachable!("forced simplicial"),
+            };
+            nnz.push(symbolic.len_val() as f64);
+            flops.push(f);
+        }
+        (
+            order,
+            entries.len(),
+            low_and_median(nnz),
+            low_and_median(flops),
         )
-        .expect("symbolic factorisation");
-        let flops = match symbolic.raw() {
-            SymbolicCholeskyRaw::Simplicial(s) => s
-                .col_ptr()
-                .windows(2)
-                .map(|w| ((w[1] - w[0]) as f64).powi(2))
-                .sum(),
-            SymbolicCholeskyRaw::Supernodal(_) => f64::NAN,
-        };
-        (order, entries.len(), symbolic.len_val(), flops)
     }
+}
+
+/// Orderings tried per structure (see [`Structure::fill`]).
+const PERMUTATIONS: usize = 8;
+
+/// A permutation of 0..n: the identity for `seed` 0, else a seeded Fisher–Yates shuffle
+/// (64-bit LCG, Knuth's constants).
+fn permutation(n: usize, seed: u64) -> Vec<usize> {
+    let mut p: Vec<usize> = (0..n).collect();
+    if seed == 0 {
+        return p;
+    }
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    for i in (1..n).rev() {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let j = ((state >> 33) as usize) % (i + 1);
+        p.swap(i, j);
+    }
+    p
+}
+
+fn low_and_median(mut v: Vec<f64>) -> [f64; 2] {
+    v.sort_by(f64::total_cmp);
+    [v[0], v[v.len() / 2]]
 }
 
 fn arg(name: &str) -> Option<String> {
@@ -192,8 +238,11 @@ fn main() {
          (simplicial); flops = Σ_j (nonzeros of column j of L)²"
     );
     println!(
-        "{:<10} {:<22} {:>8} {:>10} {:>11} {:>10} {:>8}",
-        "criterion", "formulation", "order", "nnz(KKT)", "nnz(L)", "Gflop", "vs full"
+        "(lowest / median over {PERMUTATIONS} AMD orderings of symmetric permutations of each matrix)"
+    );
+    println!(
+        "{:<10} {:<22} {:>7} {:>9} {:>19} {:>15} {:>17}",
+        "criterion", "formulation", "order", "nnz(KKT)", "nnz(L) [M]", "Gflop", "Gflop vs full"
     );
     for name in criteria.split(',') {
         let exponent = matches!(name, "ACT" | "STRESS").then_some(10.0);
@@ -223,7 +272,7 @@ fn main() {
         // excitation (Hermite–Simpson's control interpolation rows).
         let is_excitation = |col: usize| {
             let local = col % t.n_vars;
-            local >= layout.excitation && local < layout.excitation + 2 * layout.n_muscles
+            local >= layout.excitation && local < layout.excitation + layout.n_muscles
         };
         let mut midpoint_rows = Vec::new();
         for (r, row) in full.rows.iter().enumerate() {
@@ -238,7 +287,7 @@ fn main() {
         }
         assert_eq!(
             midpoint_rows.len(),
-            t.n_intervals * 2 * layout.n_muscles,
+            t.n_intervals * layout.n_muscles,
             "one interpolation row per interval and excitation"
         );
         let mut no_mid = full.clone();
@@ -256,14 +305,17 @@ fn main() {
         ] {
             let f = if label == "as solved" { base } else { s.fill() };
             println!(
-                "{:<10} {:<22} {:>8} {:>10} {:>11} {:>10.3} {:>7.1} %",
+                "{:<10} {:<22} {:>7} {:>9} {:>9.3} / {:>7.3} {:>6.3} / {:>6.3} {:>6.1} / {:>6.1} %",
                 name,
                 label,
                 f.0,
                 f.1,
-                f.2,
-                f.3 / 1e9,
-                100.0 * f.3 / base.3
+                f.2[0] / 1e6,
+                f.2[1] / 1e6,
+                f.3[0] / 1e9,
+                f.3[1] / 1e9,
+                100.0 * f.3[0] / base.3[0],
+                100.0 * f.3[1] / base.3[1]
             );
         }
     }
