@@ -248,3 +248,100 @@ fn bad_input_is_refused_with_named_errors() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--predict-for`: the first-order prediction for another model is Σ (dm/dp) Δp over the
+/// parameters both models share — recomputed here from sensitivities.csv and the two model
+/// files — with the structural differences named; a model file that cannot be read is
+/// refused before anything is written.
+#[test]
+fn predictions_for_another_model() {
+    let dir = temp_dir("predict");
+    let sol = solve(&dir, "ACT", "8", &[]);
+    let refused = dir.join("refused");
+    let o = pedalopt([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--predict-for",
+        "models/no_such_model.toml",
+        "--out",
+        refused.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--predict-for models/no_such_model.toml"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!refused.exists(), "no result directory for a refused run");
+
+    let out = dir.join("out");
+    pedalopt_ok([
+        "sensitivity",
+        sol.to_str().unwrap(),
+        "--predict-for",
+        "models/rect10.toml",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let prediction = &summary["predictions"][0];
+    assert_eq!(prediction["model"], "rect10");
+    let this = pedalopt::model::Model::load(Path::new("models/standard.toml")).unwrap();
+    let other = pedalopt::model::Model::load(Path::new("models/rect10.toml")).unwrap();
+    // dm/dp per (parameter, outcome) from the CSV: parameter,unit,value,outcome,derivative,...
+    let csv = std::fs::read_to_string(out.join("sensitivities.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (c_param, c_outcome, c_derivative) = (col("parameter"), col("outcome"), col("derivative"));
+    let outcomes: Vec<String> = summary["outcomes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["name"].as_str().unwrap().to_string())
+        .collect();
+    let mut expected = vec![0.0; outcomes.len()];
+    let mut changed = 0;
+    for p in pedalopt::model::ModelParameter::all(&this) {
+        let name = p.name(&this);
+        let Ok(q) = pedalopt::model::ModelParameter::parse(&name, &other) else {
+            continue;
+        };
+        let dp = q.value(&other) - p.value(&this);
+        if dp == 0.0 {
+            continue;
+        }
+        changed += 1;
+        for line in csv.lines().skip(1) {
+            let cells: Vec<&str> = line.split(',').collect();
+            if cells[c_param] == name {
+                let i = outcomes.iter().position(|o| o == cells[c_outcome]).unwrap();
+                expected[i] += cells[c_derivative].parse::<f64>().unwrap() * dp;
+            }
+        }
+    }
+    assert!(
+        changed >= 4,
+        "rect10 refits RECT's neighbours: {changed} changes"
+    );
+    assert_eq!(prediction["changes"].as_array().unwrap().len(), changed);
+    for (i, e) in expected.iter().enumerate() {
+        let got = prediction["predicted_change"][i].as_f64().unwrap();
+        assert!(
+            (got - e).abs() <= 1e-6 * e.abs().max(1e-12),
+            "{}: {got} against {e}",
+            outcomes[i]
+        );
+    }
+    let unrepresented = prediction["not_represented"].to_string();
+    for want in [
+        "muscle RECT is not in rect10",
+        "muscle RECT_HIP is new in rect10",
+        "muscle RECT_KNEE is new in rect10",
+    ] {
+        assert!(unrepresented.contains(want), "{want}: {unrepresented}");
+    }
+    let md = std::fs::read_to_string(out.join("sensitivities.md")).unwrap();
+    assert!(md.contains("## First-order prediction for model `rect10`"));
+}

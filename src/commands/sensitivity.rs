@@ -53,6 +53,13 @@ pub struct SensitivityArgs {
     /// Bars per outcome in elasticities.svg.
     #[arg(long, default_value_t = 15)]
     pub top: usize,
+    /// Other model files (comma-separated, e.g. Study Two's designs): predict each one's
+    /// outcomes to first order from these sensitivities, Σ (dm/dp) Δp over the parameters the
+    /// two models share by name, and list the differences no parameter describes (a muscle
+    /// only one model has, a changed path, ...). Local: trustworthy for small changes of what
+    /// it covers only.
+    #[arg(long, value_delimiter = ',')]
+    pub predict_for: Vec<PathBuf>,
     #[arg(long)]
     pub out: PathBuf,
     /// Replace an existing result directory --out.
@@ -252,6 +259,13 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         parse_parameters(&args.validate, &loaded.model)
             .map_err(|e| e.replace("--params", "--validate"))?
     };
+    let others = args
+        .predict_for
+        .iter()
+        .map(|f| {
+            crate::model::Model::load(f).map_err(|e| format!("--predict-for {}: {e}", f.display()))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
     crate::io::result_dir::refuse_overwrite_of_input(&args.out, &loaded.path, "--out")
         .map_err(|e| e.to_string())?;
     let result_dir =
@@ -393,6 +407,10 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             });
         }
     }
+    let predictions: Vec<crate::sensitivity::predict::Prediction> = others
+        .iter()
+        .map(|other| crate::sensitivity::predict::predict(&analysis, &loaded.model, other))
+        .collect();
     // Only the requested parameters are reported as results (validation extras are in the
     // validation table).
     let reported: Vec<usize> = (0..analysis.parameters.len())
@@ -411,6 +429,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             &analysis,
             &reported,
             &validation,
+            &predictions,
             analysis_seconds,
             &consistency_note,
         ),
@@ -521,6 +540,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "parameter": analysis.parameters[k].name, "envelope": e, "kkt_solve": s,
         }))).collect::<Vec<_>>(),
         "validation": validation,
+        "predictions": predictions,
         "left_out": skipped,
         "seconds": {
             "factorisation": analysis.factorisation_seconds,
@@ -541,6 +561,24 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
                 100.0 * args.step
             );
             println!("{}", validation_table(&validation));
+        }
+        for p in &predictions {
+            println!(
+                "\nfirst-order prediction for {} ({} parameter changes, {} differences not represented):",
+                p.model,
+                p.changes.len(),
+                p.not_represented.len()
+            );
+            for (i, (o, v)) in analysis.outcomes.iter().enumerate() {
+                println!(
+                    "  {:<24} {:.6} → {:.6} {} ({:+.2} %)",
+                    o.name(),
+                    v,
+                    v + p.predicted_change[i],
+                    o.unit(),
+                    100.0 * p.predicted_change[i] / v
+                );
+            }
         }
         println!("written to {}", target.display());
     }
@@ -608,6 +646,7 @@ fn markdown(
     a: &Analysis,
     reported: &[usize],
     validation: &[ValidationRow],
+    predictions: &[crate::sensitivity::predict::Prediction],
     seconds: f64,
     consistency_note: &str,
 ) -> String {
@@ -706,6 +745,78 @@ fn markdown(
             "\n## Validation against re-solves\n\n{}",
             validation_table(validation)
         );
+    }
+    for p in predictions {
+        s.push_str(&prediction_section(a, p));
+    }
+    s
+}
+
+/// The Markdown section of a `--predict-for` model.
+fn prediction_section(a: &Analysis, p: &crate::sensitivity::predict::Prediction) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n## First-order prediction for model `{}`\n\nΣ (dm/dp) Δp over the {} parameters that differ (largest relative change {:.1} %){}.\n",
+        p.model,
+        p.changes.len(),
+        100.0 * p.largest_relative_change,
+        if p.one_sided {
+            "; some change goes the way its derivative is one-sided (a kink is possible)"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        s,
+        "| outcome | at this optimum | predicted change | predicted |\n|---|---|---|---|"
+    );
+    for (i, (o, v)) in a.outcomes.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "| {} | {:.6} {u} | {:+.6} {u} ({:+.2} %) | {:.6} {u} |",
+            o.name(),
+            v,
+            p.predicted_change[i],
+            100.0 * p.predicted_change[i] / v,
+            v + p.predicted_change[i],
+            u = o.unit()
+        );
+    }
+    if !p.changes.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nThe changes, largest contribution to {} first:\n\n| parameter | this model | {} | contribution to {} | validity |\n|---|---|---|---|---|",
+            a.outcomes[0].0.name(),
+            p.model,
+            a.outcomes[0].0.name()
+        );
+        for c in &p.changes {
+            let _ = writeln!(
+                s,
+                "| {} | {:.6} {u} | {:.6} {u} | {:+.4e} | {} |",
+                c.parameter,
+                c.this,
+                c.other,
+                c.contributions[0],
+                c.validity,
+                u = c.unit
+            );
+        }
+    }
+    if p.not_represented.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nEvery difference between the two models is a parameter change above."
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "\n**Not represented** (the prediction leaves these differences out):\n"
+        );
+        for n in &p.not_represented {
+            let _ = writeln!(s, "- {n}");
+        }
     }
     s
 }

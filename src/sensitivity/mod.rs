@@ -44,6 +44,7 @@
 
 mod kkt;
 pub mod outcome;
+pub mod predict;
 
 pub use kkt::Factorisation;
 pub use outcome::{Outcome, UnknownOutcome};
