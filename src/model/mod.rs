@@ -468,16 +468,21 @@ mod tests {
     use super::*;
     use crate::finite_diff::{assert_derivative, central_difference};
 
-    #[test]
-    fn path_polynomial_derivatives() {
-        let p = PathPolynomial {
+    /// A hip–knee path polynomial (no ankle terms) for the derivative tests.
+    fn biarticular_path() -> PathPolynomial {
+        PathPolynomial {
             a0: 0.3,
             coefficients: [
                 vec![0.01, -0.02, 0.003, 0.0004],
                 vec![-0.03, 0.004, 0.0, -0.0002],
                 vec![],
             ],
-        };
+        }
+    }
+
+    #[test]
+    fn path_polynomial_derivatives() {
+        let p = biarticular_path();
         let th = [0.7, 1.3, 0.1];
         let v = p.evaluate(&th);
         assert!((v.length - p.length(&th)).abs() < 1e-15);
@@ -521,14 +526,7 @@ mod tests {
     /// joint of a biarticular path (and a joint it does not cross).
     #[test]
     fn path_joint_scale_derivative_matches_central_differences() {
-        let p = PathPolynomial {
-            a0: 0.3,
-            coefficients: [
-                vec![0.01, -0.02, 0.003, 0.0004],
-                vec![-0.03, 0.004, 0.0, -0.0002],
-                vec![],
-            ],
-        };
+        let p = biarticular_path();
         let th = [0.7, 1.3, 0.1];
         for joint in Joint::ALL {
             let d = p.joint_scale_derivative(joint, &th);
