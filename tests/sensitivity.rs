@@ -344,4 +344,8 @@ fn predictions_for_another_model() {
     }
     let md = std::fs::read_to_string(out.join("sensitivities.md")).unwrap();
     assert!(md.contains("## First-order prediction for model `rect10`"));
+    // This optimum passes the envelope check, so the prediction is not marked unreliable.
+    assert_eq!(summary["kkt"]["consistent"], true, "{}", summary["kkt"]);
+    assert_eq!(summary["predictions_reliable"], true);
+    assert!(!md.contains("**Not reliable:**"));
 }

@@ -541,6 +541,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         }))).collect::<Vec<_>>(),
         "validation": validation,
         "predictions": predictions,
+        "predictions_reliable": consistent,
         "left_out": skipped,
         "seconds": {
             "factorisation": analysis.factorisation_seconds,
@@ -564,10 +565,15 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         }
         for p in &predictions {
             println!(
-                "\nfirst-order prediction for {} ({} parameter changes, {} differences not represented):",
+                "\nfirst-order prediction for {} ({} parameter changes, {} differences not represented{}):",
                 p.model,
                 p.changes.len(),
-                p.not_represented.len()
+                p.not_represented.len(),
+                if consistent {
+                    ""
+                } else {
+                    "; NOT RELIABLE: the envelope check failed"
+                }
             );
             for (i, (o, v)) in analysis.outcomes.iter().enumerate() {
                 println!(
@@ -747,13 +753,19 @@ fn markdown(
         );
     }
     for p in predictions {
-        s.push_str(&prediction_section(a, p));
+        s.push_str(&prediction_section(a, p, consistency_note));
     }
     s
 }
 
 /// The Markdown section of a `--predict-for` model.
-fn prediction_section(a: &Analysis, p: &crate::sensitivity::predict::Prediction) -> String {
+/// The Markdown section of a `--predict-for` model; when the envelope check failed
+/// (`consistency_note` says so) the section says that its numbers are not reliable either.
+fn prediction_section(
+    a: &Analysis,
+    p: &crate::sensitivity::predict::Prediction,
+    consistency_note: &str,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -767,6 +779,12 @@ fn prediction_section(a: &Analysis, p: &crate::sensitivity::predict::Prediction)
             ""
         }
     );
+    if a.consistency() > crate::sensitivity::CONSISTENCY_LIMIT {
+        let _ = writeln!(
+            s,
+            "**Not reliable:** the derivatives behind this prediction failed the envelope check ({consistency_note}).\n"
+        );
+    }
     let _ = writeln!(
         s,
         "| outcome | at this optimum | predicted change | predicted |\n|---|---|---|---|"
