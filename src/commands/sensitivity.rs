@@ -431,6 +431,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             &validation,
             &predictions,
             analysis_seconds,
+            consistent,
             &consistency_note,
         ),
     )?;
@@ -647,6 +648,7 @@ fn validation_table(rows: &[ValidationRow]) -> String {
     s
 }
 
+#[allow(clippy::too_many_arguments)] // the pieces of one report, each computed once in `run`
 fn markdown(
     loaded: &LoadedSolution,
     a: &Analysis,
@@ -654,6 +656,7 @@ fn markdown(
     validation: &[ValidationRow],
     predictions: &[crate::sensitivity::predict::Prediction],
     seconds: f64,
+    consistent: bool,
     consistency_note: &str,
 ) -> String {
     let mut s = String::new();
@@ -753,17 +756,19 @@ fn markdown(
         );
     }
     for p in predictions {
-        s.push_str(&prediction_section(a, p, consistency_note));
+        s.push_str(&prediction_section(a, p, consistent, consistency_note));
     }
     s
 }
 
 /// The Markdown section of a `--predict-for` model.
 /// The Markdown section of a `--predict-for` model; when the envelope check failed
-/// (`consistency_note` says so) the section says that its numbers are not reliable either.
+/// (`consistent` false, `consistency_note` says how) the section says that its numbers are
+/// not reliable either.
 fn prediction_section(
     a: &Analysis,
     p: &crate::sensitivity::predict::Prediction,
+    consistent: bool,
     consistency_note: &str,
 ) -> String {
     let mut s = String::new();
@@ -779,7 +784,7 @@ fn prediction_section(
             ""
         }
     );
-    if a.consistency() > crate::sensitivity::CONSISTENCY_LIMIT {
+    if !consistent {
         let _ = writeln!(
             s,
             "**Not reliable:** the derivatives behind this prediction failed the envelope check ({consistency_note}).\n"

@@ -383,13 +383,15 @@ impl Criterion for Stress {
                     let (_, dpath) = param
                         .moment_arm_scale_path_derivative(&p.system.model, &p.beta[id / n])
                         .expect("a moment-arm scale");
-                    let h = tendon_force_hessian(mp, p.fibre_length(id), path.length);
-                    let dl = dpath.length;
-                    (
-                        ev.d_tendon_force[1] * dl,
-                        [h[0][1] * dl, h[1][1] * dl],
-                        Some(dpath),
-                    )
+                    let (d_force, d_partials) =
+                        crate::muscle::contraction::tendon_force_length_derivatives(
+                            mp,
+                            p.fibre_length(id),
+                            path.length,
+                            ev.d_tendon_force[1],
+                            dpath.length,
+                        );
+                    (d_force, d_partials, Some(dpath))
                 }
                 _ => {
                     let which = if matches!(param, ModelParameter::TendonSlackLength(_)) {

@@ -261,6 +261,25 @@ pub fn tendon_force_rate(
     (fdot, d)
 }
 
+/// For a parameter q that moves muscle `m`'s MTU length only, by `d_length` = ∂L_MTU/∂q (a
+/// moment-arm scale): `(∂F_SE/∂q, ∂/∂q of ∂F_SE/∂(l̃, L_MTU))` at fixed (l̃, L_MTU) =
+/// `(F_L δL, [F_lL δL, F_LL δL])`, with `d_tendon_force_dl` = F_L ([`evaluate`]'s
+/// `d_tendon_force[1]`, already at hand in the callers) and the second derivatives of
+/// [`tendon_force_hessian`].
+pub fn tendon_force_length_derivatives(
+    m: &MuscleParams,
+    l_norm: f64,
+    mtu_length: f64,
+    d_tendon_force_dl: f64,
+    d_length: f64,
+) -> (f64, [f64; 2]) {
+    let h = tendon_force_hessian(m, l_norm, mtu_length);
+    (
+        d_tendon_force_dl * d_length,
+        [h[0][1] * d_length, h[1][1] * d_length],
+    )
+}
+
 /// Tendon force F_SE [N] and its second derivatives with respect to (l̃, L_MTU):
 /// `[[F_ll, F_lL], [F_lL, F_LL]]` (the first derivatives are [`evaluate`]'s
 /// `d_tendon_force`).
@@ -697,6 +716,40 @@ pub fn isometric_solution(m: &MuscleParams, a: f64, mtu_length: f64) -> Option<I
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`tendon_force_length_derivatives`] against central differences of [`evaluate`]'s
+    /// tendon force and its partials along a parameter that moves the MTU length by
+    /// `d_length` per unit (L_MTU(q) = L0 + q d_length at q = 0).
+    #[test]
+    fn tendon_force_length_derivatives_match_central_differences() {
+        let base =
+            crate::model::Model::load(&crate::paths::crate_root().join("models/standard.toml"))
+                .unwrap();
+        for mp in &base.muscles {
+            let l_norm = 0.9;
+            let rho = FibreProjection::at(mp, l_norm).rho;
+            let mtu =
+                mp.optimal_length * rho + mp.tendon_slack_length * (1.0 + 0.6 * mp.tendon_strain);
+            let d_length = -0.037;
+            let ev = evaluate(mp, 0.5, l_norm, 0.0, mtu);
+            let (d_force, d_partials) =
+                tendon_force_length_derivatives(mp, l_norm, mtu, ev.d_tendon_force[1], d_length);
+            let at = |q: f64| evaluate(mp, 0.5, l_norm, 0.0, mtu + q * d_length);
+            let h = 1e-7 / d_length.abs();
+            let fd = |f: &dyn Fn(&ContractionEval) -> f64| (f(&at(h)) - f(&at(-h))) / (2.0 * h);
+            let close = |a: f64, b: f64, what: &str| {
+                assert!(
+                    (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+                    "{}: {what} {a} against {b}",
+                    mp.name
+                );
+            };
+            close(d_force, fd(&|e| e.tendon_force), "∂F/∂q");
+            for k in 0..2 {
+                close(d_partials[k], fd(&|e| e.d_tendon_force[k]), "∂(∂F/∂z)/∂q");
+            }
+        }
+    }
 
     #[test]
     fn tendon_parameter_derivatives_match_central_differences() {

@@ -41,7 +41,8 @@ use crate::model::ModelParameter;
 use crate::model::PathValues;
 use crate::muscle::activation::activation_rate_time_derivatives;
 use crate::muscle::contraction::{
-    TendonLength, contraction_hessian, tendon_force_hessian, tendon_parameter_derivatives,
+    TendonLength, contraction_hessian, tendon_force_length_derivatives,
+    tendon_parameter_derivatives,
 };
 use crate::point::PointState;
 use crate::skeleton::kinematics::pedal;
@@ -109,6 +110,7 @@ impl PedalingDae {
                         m,
                         ev.tendon_force / fmax,
                         ev.d_tendon_force.map(|v| v / fmax),
+                        None,
                         out,
                     );
                 }
@@ -166,6 +168,7 @@ impl PedalingDae {
                         m,
                         d.tendon_force,
                         d.d_tendon_force,
+                        None,
                         out,
                     );
                 }
@@ -209,18 +212,23 @@ impl PedalingDae {
                             h[3][3] * dl * lk + ev.d_residual[3] * dlk,
                         ));
                     }
-                    // Joint moments: F_SE(l̃, L(ψ; s)) at fixed moment arms, then the moment
-                    // arms' own change.
-                    let fh = tendon_force_hessian(mp, lf, path.length);
+                    // Joint moments: F_SE(l̃, L(ψ; s)) and the moment arms' own change.
+                    let (d_force, d_partials) = tendon_force_length_derivatives(
+                        mp,
+                        lf,
+                        path.length,
+                        ev.d_tendon_force[1],
+                        dl,
+                    );
                     self.push_joint_moment_derivative(
                         ps,
                         leg,
                         m,
-                        ev.d_tendon_force[1] * dl,
-                        [fh[0][1] * dl, fh[1][1] * dl],
+                        d_force,
+                        d_partials,
+                        Some(&dpath),
                         out,
                     );
-                    self.push_moment_arm_derivative(ps, leg, m, &dpath, out);
                 }
             }
             ModelParameter::CrankLength => {
@@ -299,17 +307,22 @@ impl PedalingDae {
         Ok(())
     }
 
-    /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg` through its path's
-    /// derivative `dpath` (∂/∂p of the moment arms, their θ-derivatives and hence of ∂L/∂ψ) at
-    /// fixed tendon force (its change through the length is
-    /// [`Self::push_joint_moment_derivative`]'s): `−δr_j F`, over ψ_k
+    /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg`, given ∂F_SE/∂p
+    /// (`d_force`) and ∂/∂p of F_SE's partials with respect to (l̃, L_MTU) (`d_partials`), with
+    /// the Jacobian entries of `fill_path_with`'s rows 19–24 (r_j′ B F + r_j ∂F/∂L ∂L/∂ψ over
+    /// ψ, r_j ∂F/∂l̃ over l̃) in terms of them. With `dpath` (∂/∂p of the path's moment
+    /// arms, their θ-derivatives and hence of ∂L/∂ψ, for a moment-arm scale) also the moment
+    /// arms' own change at fixed tendon force: `−δr_j F`, over ψ_k
     /// `−(δr_j′ B_jk F + δr_j F_L L_k + r_j F_L δL_k)`, over l̃ `−δr_j F_l̃`.
-    fn push_moment_arm_derivative(
+    #[allow(clippy::too_many_arguments)]
+    fn push_joint_moment_derivative(
         &self,
         ps: &PointState,
         leg: Leg,
         m: usize,
-        dpath: &PathValues,
+        d_force: f64,
+        d_partials: [f64; 2],
+        dpath: Option<&PathValues>,
         out: &mut PointParameterDerivative,
     ) {
         let l = &self.layout;
@@ -319,47 +332,6 @@ impl PedalingDae {
         let path = &ps.paths[li][m];
         let ev = &ps.muscles[id];
         let (f, [f_l, f_cap]) = (ev.tendon_force, ev.d_tendon_force);
-        for j in 0..3 {
-            if !self.joint_muscles[j].contains(&m) {
-                continue;
-            }
-            let r = rows::TORQUE + 3 * li + j;
-            if dpath.moment_arm[j] != 0.0 {
-                out.path.push((r, -dpath.moment_arm[j] * f));
-                out.path_jacobian
-                    .push((r, l.fibre_length + id, -dpath.moment_arm[j] * f_l));
-            }
-            for k in 0..3 {
-                let lk = crate::point::length_psi_derivative(path, k);
-                let dlk = crate::point::length_psi_derivative(dpath, k);
-                let v = -(dpath.moment_arm_derivative[j] * JOINT_MAP[j][k] * f
-                    + dpath.moment_arm[j] * f_cap * lk
-                    + path.moment_arm[j] * f_cap * dlk);
-                if v != 0.0 {
-                    out.path_jacobian.push((r, l.q + i0 + k, v));
-                }
-            }
-        }
-    }
-
-    /// The joint-moment rows' `−r_j F_SE` derivative for muscle `m` of `leg`, given ∂F_SE/∂p
-    /// (`d_force`) and ∂/∂p of F_SE's partials with respect to (l̃, L_MTU) (`d_partials`), with
-    /// the Jacobian entries of `fill_path_with`'s rows 19–24 (r_j′ B F + r_j ∂F/∂L ∂L/∂ψ over
-    /// ψ, r_j ∂F/∂l̃ over l̃) in terms of them.
-    fn push_joint_moment_derivative(
-        &self,
-        ps: &PointState,
-        leg: Leg,
-        m: usize,
-        d_force: f64,
-        d_partials: [f64; 2],
-        out: &mut PointParameterDerivative,
-    ) {
-        let l = &self.layout;
-        let li = leg as usize;
-        let i0 = leg.first_coordinate();
-        let id = self.system.muscle_id(leg, m);
-        let path = &ps.paths[li][m];
         for j in 0..3 {
             if !self.joint_muscles[j].contains(&m) {
                 continue;
@@ -376,6 +348,24 @@ impl PedalingDae {
             }
             out.path_jacobian
                 .push((r, l.fibre_length + id, -path.moment_arm[j] * d_partials[0]));
+            let Some(dpath) = dpath else {
+                continue;
+            };
+            if dpath.moment_arm[j] != 0.0 {
+                out.path.push((r, -dpath.moment_arm[j] * f));
+                out.path_jacobian
+                    .push((r, l.fibre_length + id, -dpath.moment_arm[j] * f_l));
+            }
+            for k in 0..3 {
+                let lk = crate::point::length_psi_derivative(path, k);
+                let dlk = crate::point::length_psi_derivative(dpath, k);
+                let v = -(dpath.moment_arm_derivative[j] * JOINT_MAP[j][k] * f
+                    + dpath.moment_arm[j] * f_cap * lk
+                    + path.moment_arm[j] * f_cap * dlk);
+                if v != 0.0 {
+                    out.path_jacobian.push((r, l.q + i0 + k, v));
+                }
+            }
         }
     }
 }

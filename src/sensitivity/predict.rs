@@ -181,6 +181,24 @@ fn muscle_differences(a: &MuscleParams, b: &MuscleParams) -> Vec<&'static str> {
     if unscaled(a) != unscaled(b) {
         out.push("path (MTU length polynomial)");
     }
+    // Anything else (a property not in the list above): `b` with a's parameters and the
+    // quantities derived from them must then equal `a`.
+    if out.is_empty() {
+        let mut c = b.clone();
+        c.name = a.name.clone();
+        c.max_force = a.max_force;
+        c.optimal_length = a.optimal_length;
+        c.tendon_slack_length = a.tendon_slack_length;
+        c.activation_time = a.activation_time;
+        c.deactivation_time = a.deactivation_time;
+        c.mass = a.mass;
+        c.volume = a.volume;
+        c.path = a.path.clone();
+        c.moment_arm_scale = a.moment_arm_scale;
+        if c != *a {
+            out.push("another property");
+        }
+    }
     out
 }
 

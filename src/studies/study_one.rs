@@ -1160,7 +1160,7 @@ fn report(
         (-settings.perturbation_scale).exp(),
         settings.perturbation_scale.exp()
     );
-    if settings.ordering == "amf" {
+    if o.legacy_solver {
         let _ = writeln!(
             md,
             "Solved with the solver settings of pedalopt before 2026-12-15 (`--legacy-solver`: tolerance {:e}, MUMPS AMF ordering, one cold solve per criterion on the final mesh), for measuring today's speed-up side by side.\n",
