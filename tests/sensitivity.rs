@@ -94,6 +94,17 @@ fn predictions_match_re_solves_at_small_n() {
             "{criterion}: {}",
             stderr(&run)
         );
+        // Ipopt's iterate is polished onto its active set (module docs, step 2a).
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let polish = &summary["kkt"]["polish"];
+        println!("{criterion} polish {polish}");
+        let after = polish["residual_after"].as_f64();
+        assert!(
+            after.is_some_and(|r| r <= pedalopt::sensitivity::POLISH_ROUNDOFF),
+            "{criterion}: {polish}"
+        );
         for row in validation(&out) {
             table.push((criterion, row));
         }

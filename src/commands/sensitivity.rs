@@ -347,6 +347,10 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             )
         }
     );
+    let polish_note = polish_text(&analysis.polish);
+    if !args.quiet {
+        eprintln!("{polish_note}");
+    }
     if !args.quiet || !consistent {
         eprintln!(
             "{}{consistency_note}",
@@ -507,6 +511,14 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "order": analysis.kkt_order,
             "nonzeros": analysis.kkt_nonzeros,
             "stationarity_residual": analysis.stationarity_residual,
+            "polish": match &analysis.polish {
+                Ok(p) => serde_json::json!({
+                    "residual_before": p.residual_before, "residual_after": p.residual_after,
+                    "steps": p.steps, "refactorisations": p.refactorisations,
+                    "largest_scaled_change": p.largest_change,
+                }),
+                Err(why) => serde_json::json!({ "failed": why }),
+            },
             "factorisation": analysis.factorisation.name(),
             "solves": if analysis.adjoint { "adjoint (one per outcome and per weakly active bound)" } else { "forward (one per parameter)" },
             "pinned_rows": analysis.pinned_rows,
@@ -689,6 +701,7 @@ fn markdown(
         seconds,
         a.factorisation_seconds
     );
+    let _ = writeln!(s, "{}.\n", capitalise(&polish_text(&a.polish)));
     let _ = writeln!(s, "{}.\n", capitalise(consistency_note));
     if a.active.degenerate.is_empty() {
         let _ = writeln!(
@@ -871,5 +884,23 @@ fn print_top(a: &Analysis, reported: &[usize], n: usize) {
                 note
             );
         }
+    }
+}
+
+/// One sentence on the polish of Ipopt's iterate (module docs of `pedalopt::sensitivity`,
+/// step 2a).
+fn polish_text(p: &Result<crate::sensitivity::Polish, String>) -> String {
+    match p {
+        Ok(p) => format!(
+            "polished onto the active set: KKT residual {:.1e} → {:.1e} in {} step{} ({} refactorisation{} of K), largest scaled change of a variable {:.1e}",
+            p.residual_before,
+            p.residual_after,
+            p.steps,
+            if p.steps == 1 { "" } else { "s" },
+            p.refactorisations,
+            if p.refactorisations == 1 { "" } else { "s" },
+            p.largest_change
+        ),
+        Err(why) => format!("not polished ({why}): the derivatives are taken at Ipopt's iterate"),
     }
 }

@@ -24,6 +24,23 @@
 //!    `kkt` module docs), all parameters' right-hand sides solved together with one step of
 //!    iterative refinement; a relative residual above [`SOLVE_RESIDUAL_LIMIT`] is an error (K
 //!    singular: constraints dependent on the active set or second-order conditions failing).
+//!    2a. *Polish* ([`Polish`]). Ipopt's final iterate is a barrier point: held variables sit
+//!    O(μ/z) off their bounds, free variables and inactive rows keep multipliers O(μ/slack),
+//!    and (∇_F L, g_A − b_A) is O(μ) rather than 0. The derivatives are taken instead at the
+//!    exact KKT point of the equality-constrained problem of this active set nearest the
+//!    iterate: held variables moved onto their bounds, inactive rows' multipliers set to
+//!    zero, then steps of Newton's method on `r = (∇_F L, g_A − b_A) = 0` (K of the iterate
+//!    first, refactorised at the current point when a step halved [`POLISH_HALVINGS`] times
+//!    does not reduce the scaled residual; at most [`POLISH_STEPS`]), the held bounds'
+//!    multipliers then read off stationarity. The polish fails, and the analysis falls back to
+//!    Ipopt's iterate with the reason reported, when no step reduces the residual or the
+//!    result leaves the active set (a free variable beyond a bound, a held bound's multiplier
+//!    of the wrong sign, each by more than [`DEGENERACY_LIMIT`]). Measured 2026-12-24 (ACT10
+//!    N = 50, `--tol 1e-11`): residual 1.0e-7 → 1.2e-13 in two steps, largest scaled change
+//!    1.5e-6, envelope check (step 4) 9.6e-6 → 3.5e-8. It fails where the optimum is
+//!    degenerate (TRACKING N = 50 with 558 weakly active bounds, the Park model's ACT10 N = 50
+//!    with 80: the active sets that hold them make K singular, the one that releases them
+//!    leaves near-flat directions in which the step is large) and from `--tol 1e-8` iterates.
 //! 3. *Per parameter* p, the implicit function theorem on `r = (∇_F L, g_A − b_A) = 0`:
 //!    `K (dx_F, dλ_A) = −r_p`, `r_p = (∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the
 //!    NLP's parameter derivatives from [`Transcription::parameter_derivatives`]; each outcome's
@@ -215,6 +232,9 @@ pub struct Analysis {
     /// Adjoint solves (one per outcome and weakly active bound) or forward (one per parameter).
     pub adjoint: bool,
     pub stationarity_residual: f64,
+    /// The polish of Ipopt's iterate onto the active set (step 2a), or why it failed (the
+    /// analysis is then at Ipopt's iterate).
+    pub polish: Result<Polish, String>,
     /// Largest relative residual of the KKT solves after refinement.
     pub solve_residual: f64,
     /// Wall times [s]: the checks, evaluations at the optimum (Jacobian, Hessian, outcomes,
@@ -507,8 +527,9 @@ pub fn analyse(
         });
     }
     let active = active_set(t, x, mult)?;
-    let first = analyse_with(
+    let first = polished_analysis(
         t,
+        x,
         mult,
         parameters,
         outcomes,
@@ -527,8 +548,9 @@ pub fn analyse(
     // them all active, then releasing them all, and keep the most consistent result.
     let mut best = first;
     for policy in [WeakPolicy::HoldAll, WeakPolicy::ReleaseAll] {
-        let other = analyse_with(
+        let other = polished_analysis(
             t,
+            x,
             mult,
             parameters,
             outcomes,
@@ -605,6 +627,505 @@ fn with_weak_policy(active: &ActiveSet, policy: WeakPolicy) -> ActiveSet {
     out
 }
 
+/// K at an active set (module docs, step 2), symmetrically scaled, with its index maps.
+struct Assembled {
+    k: Kkt,
+    /// Free variables in K's column order.
+    free: Vec<usize>,
+    /// Active rows with a free variable, in K's order after the free variables.
+    rows: Vec<usize>,
+    /// Active rows all of whose variables sit at active bounds (left out of K).
+    pinned: Vec<usize>,
+    /// Variable → K column (`usize::MAX` if not free), row → K row (`usize::MAX` if not in K).
+    col_of: Vec<usize>,
+    row_of: Vec<usize>,
+    /// D of K̃ = D K D.
+    dscale: Vec<f64>,
+    nf: usize,
+    order: usize,
+}
+
+impl Assembled {
+    fn new(
+        t: &Transcription<PedalingDae>,
+        jac: &[JacobianEntry],
+        hs: &[(usize, usize)],
+        hv: &[f64],
+        active: &ActiveSet,
+    ) -> Result<Assembled, SensitivityError> {
+        let (n, m) = (t.n_x(), t.n_g());
+        // Index maps: free variable → KKT column, active row → KKT row (after the free ones).
+        let free: Vec<usize> = (0..n)
+            .filter(|&j| active.variables[j] == Activity::Inactive)
+            .collect();
+        // Active rows all of whose variables sit at active bounds (e.g. the midpoint
+        // interpolation of an excitation held at its minimum at both nodes) hold trivially and
+        // have no free column: they leave K (their multipliers are not unique) and must stay
+        // satisfied without any variable moving, which they do unless p moves them (checked per
+        // parameter below).
+        let mut has_free = vec![false; m];
+        for &((r, c), v) in jac {
+            if v != 0.0 && active.variables[c] == Activity::Inactive {
+                has_free[r] = true;
+            }
+        }
+        let rows: Vec<usize> = (0..m)
+            .filter(|&r| active.rows[r] != Activity::Inactive && has_free[r])
+            .collect();
+        let pinned: Vec<usize> = (0..m)
+            .filter(|&r| active.rows[r] != Activity::Inactive && !has_free[r])
+            .collect();
+        let mut col_of = vec![usize::MAX; n];
+        for (k, &j) in free.iter().enumerate() {
+            col_of[j] = k;
+        }
+        let nf = free.len();
+        let mut row_of = vec![usize::MAX; m];
+        for (a, &r) in rows.iter().enumerate() {
+            row_of[r] = nf + a;
+        }
+        let order = nf + rows.len();
+        let mut triplets: Vec<(usize, usize, f64)> =
+            Vec::with_capacity(2 * hs.len() + 2 * jac.len());
+        for (&(r, c), &v) in hs.iter().zip(hv) {
+            let (kr, kc) = (col_of[r], col_of[c]);
+            if kr != usize::MAX && kc != usize::MAX {
+                triplets.push((kr, kc, v));
+                if kr != kc {
+                    triplets.push((kc, kr, v));
+                }
+            }
+        }
+        for &((r, c), v) in jac {
+            let (a, k) = (row_of[r], col_of[c]);
+            if a != usize::MAX && k != usize::MAX {
+                triplets.push((a, k, v));
+                triplets.push((k, a, v));
+            }
+        }
+        // Symmetric scaling K̃ = D K D with the NLP's scales (variables by s_j, multipliers by the
+        // row scale c_r), so that K̃'s entries are O(1) as Ipopt's scaled problem is; solved as
+        // K̃ y = D b, x = D y.
+        let nv = t.n_vars;
+        let dscale: Vec<f64> = free
+            .iter()
+            .map(|&j| t.dae.variable_scale(j % nv))
+            .chain(rows.iter().map(|&r| t.constraint_scale(r)))
+            .collect();
+        for tr in triplets.iter_mut() {
+            tr.2 *= dscale[tr.0] * dscale[tr.1];
+        }
+        // A column of K without any nonzero is a free variable the problem does not see at the
+        // optimum (no Hessian entry, no active constraint) or an active row without free
+        // variables: K is singular there; name it.
+        let mut seen = vec![false; order];
+        for tr in &triplets {
+            if tr.2 != 0.0 {
+                seen[tr.0] = true;
+            }
+        }
+        if let Some(i) = seen.iter().position(|s| !s) {
+            let count = seen.iter().filter(|s| !**s).count();
+            let what = if i < nf {
+                format!(
+                    "free variable {} enters no active constraint and has no curvature",
+                    t.variable_name(free[i])
+                )
+            } else {
+                format!(
+                    "active constraint {} has no free variable",
+                    t.constraint_name(rows[i - nf])
+                )
+            };
+            return Err(SensitivityError::Singular(format!(
+                "{what} ({count} such rows of K)"
+            )));
+        }
+        let k = Kkt::new(order, nf, triplets).map_err(SensitivityError::Singular)?;
+        Ok(Assembled {
+            k,
+            free,
+            rows,
+            pinned,
+            col_of,
+            row_of,
+            dscale,
+            nf,
+            order,
+        })
+    }
+}
+
+/// K z = b through the scaled K̃: K̃ (D⁻¹ z) = D b; a relative residual above
+/// [`SOLVE_RESIDUAL_LIMIT`] is an error.
+fn scaled_solve(
+    k: &mut Kkt,
+    dscale: &[f64],
+    mut b: faer::Mat<f64>,
+) -> Result<(faer::Mat<f64>, f64), SensitivityError> {
+    let order = dscale.len();
+    for col in 0..b.ncols() {
+        for i in 0..order {
+            b[(i, col)] *= dscale[i];
+        }
+    }
+    let (mut z, res) = k
+        .solve(&b, SOLVE_RESIDUAL_LIMIT)
+        .map_err(SensitivityError::Singular)?;
+    for col in 0..z.ncols() {
+        for i in 0..order {
+            z[(i, col)] *= dscale[i];
+        }
+    }
+    if res.is_nan() || res > SOLVE_RESIDUAL_LIMIT {
+        return Err(SensitivityError::Singular(format!(
+            "relative residual {res:.1e} of the KKT solves"
+        )));
+    }
+    Ok((z, res))
+}
+
+/// Steps of the polish at most (module docs, step 2a).
+pub const POLISH_STEPS: usize = 10;
+
+/// Halvings of a polish step that does not reduce the residual at most.
+pub const POLISH_HALVINGS: usize = 5;
+
+/// Scaled KKT residual at which the polish stops (module docs, step 2a).
+pub const POLISH_RESIDUAL: f64 = 1e-13;
+
+/// A residual below this that a Newton step no longer reduces is round-off: the polish stops
+/// there. (ACT10 N = 50 at `--tol 1e-11`, 2026-12-24: 1.0e-7 → 1.6e-13 in one step, then
+/// 1.2e-13 and 1.3e-13.)
+pub const POLISH_ROUNDOFF: f64 = 1e-10;
+
+/// What the polish of Ipopt's iterate onto its active set did (module docs, step 2a).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polish {
+    /// Scaled residual of r = (∇_F L, g_A − b_A) with the held variables moved onto their
+    /// bounds and the inactive rows' multipliers set to zero, before and after the steps.
+    pub residual_before: f64,
+    pub residual_after: f64,
+    /// Steps taken, and how many times K was refactorised at the current point because K of
+    /// an earlier point gave no step that reduced the residual.
+    pub steps: usize,
+    pub refactorisations: usize,
+    /// Largest scaled change of a variable (moving onto a bound included).
+    pub largest_change: f64,
+}
+
+/// A polished point and its multipliers (Ipopt's convention).
+struct PolishedPoint {
+    x: Vec<f64>,
+    g: Vec<f64>,
+    x_lower: Vec<f64>,
+    x_upper: Vec<f64>,
+    report: Polish,
+}
+
+impl PolishedPoint {
+    fn multipliers(&self) -> MultiplierSlices<'_> {
+        MultiplierSlices {
+            g: &self.g,
+            x_lower: &self.x_lower,
+            x_upper: &self.x_upper,
+        }
+    }
+}
+
+/// The KKT point of the equality-constrained problem at `active` nearest Ipopt's iterate
+/// (module docs, step 2a): held variables on their bounds, inactive rows' multipliers zero,
+/// then Newton steps on r = (∇_F L, g_A − b_A) = 0 with K at the iterate (a chord method: K
+/// changes by O(step), which is O(μ)). Fails, naming why, where the result leaves the active
+/// set: a free variable or inactive row beyond its bound, a held bound's multiplier or an
+/// active row's multiplier of the wrong sign, a pinned row violated — each by more than
+/// [`DEGENERACY_LIMIT`] in the classification's scaled units.
+fn polish(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    active: &ActiveSet,
+    jac: &[JacobianEntry],
+    hs: &[(usize, usize)],
+    hv: &[f64],
+) -> Result<PolishedPoint, String> {
+    let (n, m) = (t.n_x(), t.n_g());
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    let mut asm = Assembled::new(t, jac, hs, hv, active).map_err(|e| e.to_string())?;
+    let nv = t.n_vars;
+    let vscale: Vec<f64> = (0..n).map(|j| t.dae.variable_scale(j % nv)).collect();
+    let cscale: Vec<f64> = (0..m).map(|r| t.constraint_scale(r)).collect();
+    let mut xp = x.to_vec();
+    let mut largest_change = 0.0f64;
+    for j in 0..n {
+        let b = match active.variables[j] {
+            Activity::Lower => xl[j],
+            Activity::Upper => xu[j],
+            _ => continue,
+        };
+        largest_change = largest_change.max((b - xp[j]).abs() / vscale[j]);
+        xp[j] = b;
+    }
+    let mut lambda = mult.g.to_vec();
+    for r in 0..m {
+        if active.rows[r] == Activity::Inactive {
+            lambda[r] = 0.0;
+        }
+    }
+    let target = |r: usize| match active.rows[r] {
+        Activity::Upper => gu[r],
+        _ => gl[r],
+    };
+    // (∇f + Jᵀλ, g) at xp, and the scaled residual over K's rows.
+    let evaluate = |t: &mut Transcription<PedalingDae>,
+                    xp: &[f64],
+                    lambda: &[f64]|
+     -> Result<(Vec<f64>, Vec<f64>, f64), String> {
+        let mut grad = vec![0.0; n];
+        let mut g = vec![0.0; m];
+        if !t.gradient(xp, true, &mut grad) || !t.constraints(xp, false, &mut g) {
+            return Err("the problem is not finite at the polished point".into());
+        }
+        let jac = jacobian(t, xp).map_err(|e| e.to_string())?;
+        let norm = (0..n)
+            .map(|j| (vscale[j] * grad[j]).abs())
+            .fold(1.0f64, f64::max);
+        let mut grad_l = grad;
+        for &((r, c), v) in &jac {
+            grad_l[c] += v * lambda[r];
+        }
+        let mut res = 0.0f64;
+        for &j in &asm.free {
+            res = res.max(vscale[j] * grad_l[j].abs() / norm);
+        }
+        for &r in &asm.rows {
+            res = res.max(cscale[r] * (g[r] - target(r)).abs());
+        }
+        Ok((grad_l, g, res))
+    };
+    let (mut grad_l, mut g, residual_before) = evaluate(t, &xp, &lambda)?;
+    let mut residual_after = residual_before;
+    let mut steps = 0;
+    let mut refactorisations = 0;
+    // K of the current point? (At the start K is Ipopt's iterate's, which the held variables'
+    // move onto their bounds changes by O(slack).)
+    let mut k_current = true;
+    while residual_after > POLISH_RESIDUAL && steps < POLISH_STEPS {
+        let mut r = faer::Mat::<f64>::zeros(asm.order, 1);
+        for (kk, &j) in asm.free.iter().enumerate() {
+            r[(kk, 0)] = -grad_l[j];
+        }
+        for (a, &row) in asm.rows.iter().enumerate() {
+            r[(asm.nf + a, 0)] = -(g[row] - target(row));
+        }
+        let (d, _) = scaled_solve(&mut asm.k, &asm.dscale, r).map_err(|e| e.to_string())?;
+        // The step, halved until it reduces the residual.
+        let mut accepted = None;
+        let mut fraction = 1.0;
+        for _ in 0..POLISH_HALVINGS {
+            let (mut next_x, mut next_lambda) = (xp.clone(), lambda.clone());
+            for (kk, &j) in asm.free.iter().enumerate() {
+                next_x[j] += fraction * d[(kk, 0)];
+            }
+            for (a, &row) in asm.rows.iter().enumerate() {
+                next_lambda[row] += fraction * d[(asm.nf + a, 0)];
+            }
+            if let Ok((next_grad_l, next_g, next_res)) = evaluate(t, &next_x, &next_lambda) {
+                if next_res < residual_after {
+                    accepted = Some((next_x, next_lambda, next_grad_l, next_g, next_res));
+                    break;
+                }
+            }
+            fraction *= 0.5;
+        }
+        match accepted {
+            Some((next_x, next_lambda, next_grad_l, next_g, next_res)) => {
+                steps += 1;
+                for &j in &asm.free {
+                    largest_change = largest_change.max((next_x[j] - x[j]).abs() / vscale[j]);
+                }
+                (xp, lambda, grad_l, g, residual_after) =
+                    (next_x, next_lambda, next_grad_l, next_g, next_res);
+                k_current = false;
+            }
+            // A residual at the level of the evaluations' round-off stops the polish.
+            None if residual_after <= POLISH_ROUNDOFF => break,
+            // The chord step failed: K again at the current point (a Newton step).
+            None if !k_current => {
+                let jac = jacobian(t, &xp).map_err(|e| e.to_string())?;
+                let mut hv = vec![0.0; hs.len()];
+                if !t.hessian_values(&xp, 1.0, &lambda, &mut hv) {
+                    return Err("the Hessian is not finite at the polished point".into());
+                }
+                // Same active set, same index maps and scales: only K changes.
+                asm.k = Assembled::new(t, &jac, hs, &hv, active)
+                    .map_err(|e| e.to_string())?
+                    .k;
+                k_current = true;
+                refactorisations += 1;
+            }
+            None => {
+                return Err(format!(
+                    "no Newton step reduces the KKT residual {residual_after:.1e} after {steps} step{}",
+                    if steps == 1 { "" } else { "s" }
+                ));
+            }
+        }
+    }
+    // The bound multipliers that make the held variables stationary, and the checks that the
+    // point still belongs to the active set.
+    let (mut x_lower, mut x_upper) = (vec![0.0; n], vec![0.0; n]);
+    let mut violations: Vec<String> = Vec::new();
+    for j in 0..n {
+        let s = vscale[j];
+        match active.variables[j] {
+            Activity::Lower => {
+                x_lower[j] = grad_l[j];
+                if grad_l[j] * s < -DEGENERACY_LIMIT {
+                    violations.push(format!(
+                        "{} held at its lower bound has multiplier {:.1e}",
+                        t.variable_name(j),
+                        grad_l[j] * s
+                    ));
+                }
+            }
+            Activity::Upper => {
+                x_upper[j] = -grad_l[j];
+                if -grad_l[j] * s < -DEGENERACY_LIMIT {
+                    violations.push(format!(
+                        "{} held at its upper bound has multiplier {:.1e}",
+                        t.variable_name(j),
+                        -grad_l[j] * s
+                    ));
+                }
+            }
+            Activity::Fixed => {
+                (x_lower[j], x_upper[j]) = (mult.x_lower[j], mult.x_upper[j]);
+            }
+            Activity::Inactive => {
+                let slack = ((xp[j] - xl[j]) / s).min((xu[j] - xp[j]) / s);
+                if slack < -DEGENERACY_LIMIT {
+                    violations.push(format!(
+                        "free {} leaves its bounds by {:.1e}",
+                        t.variable_name(j),
+                        -slack
+                    ));
+                }
+            }
+        }
+    }
+    for r in 0..m {
+        let c = cscale[r];
+        match active.rows[r] {
+            Activity::Lower if -lambda[r] / c < -DEGENERACY_LIMIT => violations.push(format!(
+                "{} active at its lower bound has multiplier {:.1e}",
+                t.constraint_name(r),
+                -lambda[r] / c
+            )),
+            Activity::Upper if lambda[r] / c < -DEGENERACY_LIMIT => violations.push(format!(
+                "{} active at its upper bound has multiplier {:.1e}",
+                t.constraint_name(r),
+                lambda[r] / c
+            )),
+            Activity::Inactive => {
+                let slack = (c * (g[r] - gl[r])).min(c * (gu[r] - g[r]));
+                if slack < -DEGENERACY_LIMIT {
+                    violations.push(format!(
+                        "inactive {} leaves its bounds by {:.1e}",
+                        t.constraint_name(r),
+                        -slack
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    for &r in &asm.pinned {
+        let e = cscale[r] * (g[r] - target(r)).abs();
+        if e > DEGENERACY_LIMIT {
+            violations.push(format!(
+                "pinned {} violated by {e:.1e}",
+                t.constraint_name(r)
+            ));
+        }
+    }
+    if let Some(first) = violations.first() {
+        return Err(format!(
+            "the polished point leaves the active set: {first}{}",
+            if violations.len() > 1 {
+                format!(" (and {} more)", violations.len() - 1)
+            } else {
+                String::new()
+            }
+        ));
+    }
+    Ok(PolishedPoint {
+        x: xp,
+        g: lambda,
+        x_lower,
+        x_upper,
+        report: Polish {
+            residual_before,
+            residual_after,
+            steps,
+            refactorisations,
+            largest_change,
+        },
+    })
+}
+
+/// [`analyse_with`] at the polished point of `active` (step 2a), or at Ipopt's iterate
+/// `evaluated` where the polish fails (the reason goes into [`Analysis::polish`]).
+#[allow(clippy::too_many_arguments)]
+fn polished_analysis(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    parameters: &[ModelParameter],
+    outcomes: &[Outcome],
+    evaluated: &AtOptimum,
+    active: ActiveSet,
+    residual: f64,
+    started: std::time::Instant,
+) -> Result<Analysis, SensitivityError> {
+    match polish(
+        t,
+        x,
+        mult,
+        &active,
+        &evaluated.jac,
+        &evaluated.hs,
+        &evaluated.hv,
+    ) {
+        Ok(p) => {
+            let at = AtOptimum::evaluate(t, &p.x, p.multipliers(), parameters, outcomes)?;
+            analyse_with(
+                t,
+                p.multipliers(),
+                parameters,
+                outcomes,
+                &at,
+                active,
+                residual,
+                Ok(p.report.clone()),
+                started,
+            )
+        }
+        Err(why) => analyse_with(
+            t,
+            mult,
+            parameters,
+            outcomes,
+            evaluated,
+            active,
+            residual,
+            Err(why),
+            started,
+        ),
+    }
+}
+
 /// [`analyse`] at a given active set.
 #[allow(clippy::too_many_arguments)]
 fn analyse_with(
@@ -615,9 +1136,10 @@ fn analyse_with(
     evaluated: &AtOptimum,
     active: ActiveSet,
     residual: f64,
+    polish: Result<Polish, String>,
     started: std::time::Instant,
 ) -> Result<Analysis, SensitivityError> {
-    let (n, m) = (t.n_x(), t.n_g());
+    let n = t.n_x();
     let AtOptimum {
         jac,
         hs,
@@ -628,93 +1150,17 @@ fn analyse_with(
         partials,
         dgrad_ls,
     } = evaluated;
-    // Index maps: free variable → KKT column, active row → KKT row (after the free ones).
-    let free: Vec<usize> = (0..n)
-        .filter(|&j| active.variables[j] == Activity::Inactive)
-        .collect();
-    // Active rows all of whose variables sit at active bounds (e.g. the midpoint
-    // interpolation of an excitation held at its minimum at both nodes) hold trivially and
-    // have no free column: they leave K (their multipliers are not unique) and must stay
-    // satisfied without any variable moving, which they do unless p moves them (checked per
-    // parameter below).
-    let mut has_free = vec![false; m];
-    for &((r, c), v) in jac {
-        if v != 0.0 && active.variables[c] == Activity::Inactive {
-            has_free[r] = true;
-        }
-    }
-    let rows: Vec<usize> = (0..m)
-        .filter(|&r| active.rows[r] != Activity::Inactive && has_free[r])
-        .collect();
-    let pinned: Vec<usize> = (0..m)
-        .filter(|&r| active.rows[r] != Activity::Inactive && !has_free[r])
-        .collect();
-    let mut col_of = vec![usize::MAX; n];
-    for (k, &j) in free.iter().enumerate() {
-        col_of[j] = k;
-    }
-    let nf = free.len();
-    let mut row_of = vec![usize::MAX; m];
-    for (a, &r) in rows.iter().enumerate() {
-        row_of[r] = nf + a;
-    }
-    let order = nf + rows.len();
-    let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(2 * hs.len() + 2 * jac.len());
-    for (&(r, c), &v) in hs.iter().zip(hv) {
-        let (kr, kc) = (col_of[r], col_of[c]);
-        if kr != usize::MAX && kc != usize::MAX {
-            triplets.push((kr, kc, v));
-            if kr != kc {
-                triplets.push((kc, kr, v));
-            }
-        }
-    }
-    for &((r, c), v) in jac {
-        let (a, k) = (row_of[r], col_of[c]);
-        if a != usize::MAX && k != usize::MAX {
-            triplets.push((a, k, v));
-            triplets.push((k, a, v));
-        }
-    }
-    // Symmetric scaling K̃ = D K D with the NLP's scales (variables by s_j, multipliers by the
-    // row scale c_r), so that K̃'s entries are O(1) as Ipopt's scaled problem is; solved as
-    // K̃ y = D b, x = D y.
-    let nv = t.n_vars;
-    let dscale: Vec<f64> = free
-        .iter()
-        .map(|&j| t.dae.variable_scale(j % nv))
-        .chain(rows.iter().map(|&r| t.constraint_scale(r)))
-        .collect();
-    for tr in triplets.iter_mut() {
-        tr.2 *= dscale[tr.0] * dscale[tr.1];
-    }
-    // A column of K without any nonzero is a free variable the problem does not see at the
-    // optimum (no Hessian entry, no active constraint) or an active row without free
-    // variables: K is singular there; name it.
-    let mut seen = vec![false; order];
-    for tr in &triplets {
-        if tr.2 != 0.0 {
-            seen[tr.0] = true;
-        }
-    }
-    if let Some(i) = seen.iter().position(|s| !s) {
-        let count = seen.iter().filter(|s| !**s).count();
-        let what = if i < nf {
-            format!(
-                "free variable {} enters no active constraint and has no curvature",
-                t.variable_name(free[i])
-            )
-        } else {
-            format!(
-                "active constraint {} has no free variable",
-                t.constraint_name(rows[i - nf])
-            )
-        };
-        return Err(SensitivityError::Singular(format!(
-            "{what} ({count} such rows of K)"
-        )));
-    }
-    let mut k = Kkt::new(order, nf, triplets).map_err(SensitivityError::Singular)?;
+    let Assembled {
+        mut k,
+        free,
+        rows,
+        pinned,
+        col_of,
+        row_of,
+        dscale,
+        nf,
+        order,
+    } = Assembled::new(t, jac, hs, hv, &active)?;
     let kkt_nonzeros = k.nonzeros();
     let factorisation_seconds = started.elapsed().as_secs_f64();
     let solve_started = std::time::Instant::now();
@@ -740,29 +1186,7 @@ fn analyse_with(
         }
         dress.push(dres);
     }
-    // K z = b through the scaled K̃: K̃ (D⁻¹ z) = D b.
-    let mut solve_scaled = |b: faer::Mat<f64>| -> Result<(faer::Mat<f64>, f64), SensitivityError> {
-        let mut b = b;
-        for col in 0..b.ncols() {
-            for i in 0..order {
-                b[(i, col)] *= dscale[i];
-            }
-        }
-        let (mut z, res) = k
-            .solve(&b, SOLVE_RESIDUAL_LIMIT)
-            .map_err(SensitivityError::Singular)?;
-        for col in 0..z.ncols() {
-            for i in 0..order {
-                z[(i, col)] *= dscale[i];
-            }
-        }
-        if res.is_nan() || res > SOLVE_RESIDUAL_LIMIT {
-            return Err(SensitivityError::Singular(format!(
-                "relative residual {res:.1e} of the KKT solves"
-            )));
-        }
-        Ok((z, res))
-    };
+    let mut solve_scaled = |b: faer::Mat<f64>| scaled_solve(&mut k, &dscale, b);
     // The weakly active bounds' ≈ 0 quantities q (scaled multiplier if held, scaled slack if
     // free) change at the rate dq/dp = c_p + φᵀ (dx_F, dλ_A) (step 5): φ sparse over K's
     // rows, c_p from the parameter derivatives (below, per parameter).
@@ -951,6 +1375,7 @@ fn analyse_with(
         factorisation,
         adjoint,
         stationarity_residual: residual,
+        polish,
         solve_residual,
         factorisation_seconds,
         solve_seconds: solve_started.elapsed().as_secs_f64(),

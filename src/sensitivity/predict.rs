@@ -276,6 +276,7 @@ mod tests {
             factorisation: Factorisation::Lblt(1e-7),
             adjoint: true,
             stationarity_residual: 0.0,
+            polish: Err("not used by the prediction".into()),
             solve_residual: 0.0,
             factorisation_seconds: 0.0,
             solve_seconds: 0.0,
