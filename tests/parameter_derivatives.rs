@@ -278,3 +278,27 @@ fn stress_nlp_parameter_derivatives_match_central_differences() {
         .collect();
     check("STRESS", &params);
 }
+
+/// The force-rate criterion, whose term depends on the tendon slack and optimal fibre lengths
+/// and (through the MTU length and velocity) on the moment-arm scales, and on one F_max and
+/// the cadence (neither moves Ḟ/F_max: their rows check the zero).
+#[test]
+fn force_rate_nlp_parameter_derivatives_match_central_differences() {
+    let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
+    let params: Vec<ModelParameter> = (0..model.muscles.len())
+        .flat_map(|m| {
+            [
+                ModelParameter::TendonSlackLength(m),
+                ModelParameter::OptimalLength(m),
+            ]
+        })
+        .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
+        .chain(
+            ModelParameter::all(&model)
+                .into_iter()
+                .filter(|p| matches!(p, ModelParameter::MomentArmScale(..))),
+        )
+        .collect();
+    assert_moment_arm_scales_included(&model, &params);
+    check("FDOT", &params);
+}

@@ -728,25 +728,110 @@ impl Criterion for ForceRate {
             }
         }
     }
-    /// Ḟ/F_max does not depend on F_max, time constants, the frame or the task; its
-    /// derivatives with respect to a tendon slack length, an optimal fibre length or a
-    /// moment-arm scale are not provided (`None`: `pedalopt sensitivity` refuses them for a
-    /// criterion with this term, and `--params all` leaves them out and names them).
+    /// Ḟ/F_max does not depend on F_max, time constants, the frame or the task. A tendon
+    /// slack length or an optimal fibre length q moves Ḟ at fixed (l̃, ṽ, L, L̇)
+    /// ([`crate::muscle::contraction::tendon_force_rate_parameter_derivatives`]: Ḟ_q and
+    /// ∂Ḟ_w/∂q); a moment-arm scale moves it through the MTU length and velocity only,
+    /// w_q = (0, 0, ∂L/∂q, ∂L̇/∂q) from the path's derivative
+    /// ([`ModelParameter::moment_arm_scale_path_derivative`], L̇ = −Σ_j r_j β̇_j), so
+    /// Ḟ_q = Ḟ_w · w_q and ∂Ḟ_w/∂q = (∂²Ḟ/∂w²) w_q ([`tendon_force_rate_hessian`]), and the
+    /// chain rows ∂(L, L̇)/∂(ψ_k, ψ̇_k) move with the moment arms. With s = Ḟ/F_max the
+    /// integrand s² has ∂/∂q = 2 s Ḟ_q/F_max and, per dependency z with chain row J_z,
+    /// ∂(2 s Ḟ_w J_z/F_max)/∂q = 2/F_max² (Ḟ_q Ḟ_w J_z + Ḟ (∂Ḟ_w/∂q J_z + Ḟ_w ∂J_z/∂q)).
     fn parameter_derivative(
         &self,
-        _p: &PointState,
+        p: &PointState,
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        if matches!(
-            param,
-            ModelParameter::TendonSlackLength(_)
-                | ModelParameter::OptimalLength(_)
-                | ModelParameter::MomentArmScale(..)
-        ) {
-            return None;
+        let muscle = match param {
+            ModelParameter::TendonSlackLength(m)
+            | ModelParameter::OptimalLength(m)
+            | ModelParameter::MomentArmScale(m, _) => m,
+            _ => return independent(grad),
+        };
+        grad.iter_mut().for_each(|d| *d = 0.0);
+        let n = p.system.n_muscles();
+        let mut g = 0.0;
+        let mut c = 0;
+        for id in 0..2 * n {
+            let leg = id / n;
+            let mp = &p.system.model.muscles[id % n];
+            let deps = muscle_psi_dependencies(&mp.path);
+            if id % n != muscle {
+                c += 2 + 2 * deps.len();
+                continue;
+            }
+            let path = &p.paths[leg][id % n];
+            let db = p.dbeta[leg];
+            let ldot: f64 = (0..3).map(|j| -path.moment_arm[j] * db[j]).sum();
+            let (lf, vf) = (p.fibre_length(id), p.fibre_velocity(id));
+            let (fdot, d) = tendon_force_rate(mp, lf, vf, path.length, ldot);
+            // Ḟ_q, ∂Ḟ_w/∂q and the moment-arm scale's path derivative.
+            let (fdot_q, d_q, dpath) = match param {
+                ModelParameter::MomentArmScale(..) => {
+                    let (_, dpath) = param
+                        .moment_arm_scale_path_derivative(&p.system.model, &p.beta[leg])
+                        .expect("a moment-arm scale");
+                    let w_q = [
+                        0.0,
+                        0.0,
+                        dpath.length,
+                        (0..3).map(|j| -dpath.moment_arm[j] * db[j]).sum::<f64>(),
+                    ];
+                    let h4 = tendon_force_rate_hessian(mp, lf, vf, path.length, ldot);
+                    let fdot_q: f64 = (0..4).map(|k| d[k] * w_q[k]).sum();
+                    let d_q = [0, 1, 2, 3].map(|r| (0..4).map(|k| h4[r][k] * w_q[k]).sum::<f64>());
+                    (fdot_q, d_q, Some(dpath))
+                }
+                _ => {
+                    let which = if matches!(param, ModelParameter::TendonSlackLength(_)) {
+                        crate::muscle::contraction::TendonLength::Slack
+                    } else {
+                        crate::muscle::contraction::TendonLength::OptimalFibre
+                    };
+                    let (fdot_q, d_q) =
+                        crate::muscle::contraction::tendon_force_rate_parameter_derivatives(
+                            mp,
+                            which,
+                            lf,
+                            vf,
+                            path.length,
+                            ldot,
+                        );
+                    (fdot_q, d_q, None)
+                }
+            };
+            let fm2 = mp.max_force * mp.max_force;
+            g += 2.0 * fdot * fdot_q / fm2;
+            // Entry of the gradient for chain row J (and its q-derivative dJ).
+            let entry = |j: [f64; 4], dj: [f64; 4]| -> f64 {
+                let fw: f64 = (0..4).map(|k| d[k] * j[k]).sum();
+                let fwq: f64 = (0..4).map(|k| d_q[k] * j[k] + d[k] * dj[k]).sum();
+                2.0 / fm2 * (fdot_q * fw + fdot * fwq)
+            };
+            grad[c] = entry([1.0, 0.0, 0.0, 0.0], [0.0; 4]);
+            grad[c + 1] = entry([0.0, 1.0, 0.0, 0.0], [0.0; 4]);
+            c += 2;
+            for kk in deps {
+                let lk = length_psi_derivative(path, kk);
+                let ldk: f64 = (0..3)
+                    .map(|j| -path.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
+                    .sum();
+                let (lk_q, ldk_q) = dpath.as_ref().map_or((0.0, 0.0), |dp| {
+                    (
+                        length_psi_derivative(dp, kk),
+                        (0..3)
+                            .map(|j| -dp.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
+                            .sum(),
+                    )
+                });
+                grad[c] = entry([0.0, 0.0, lk, ldk], [0.0, 0.0, lk_q, ldk_q]);
+                grad[c + 1] = entry([0.0, 0.0, 0.0, lk], [0.0, 0.0, 0.0, lk_q]);
+                c += 2;
+            }
         }
-        independent(grad)
+        Some(g)
     }
 }
 

@@ -195,19 +195,9 @@ fn parameter_derivatives_match_central_differences() {
                 let x = layout.point(&nlp.initial, p);
                 let ps = crate::point::point_state(&sys, &layout, x);
                 let mut dgrad = vec![f64::NAN; deps.len()];
-                // The one derivative not provided (documented on ForceRate).
-                let refused = kind == "force_rate"
-                    && matches!(
-                        param,
-                        ModelParameter::TendonSlackLength(_)
-                            | ModelParameter::OptimalLength(_)
-                            | ModelParameter::MomentArmScale(..)
-                    );
                 let Some(dg) = term.parameter_derivative(&ps, param, &mut dgrad) else {
-                    assert!(refused, "{kind}: no derivative for {param:?}");
-                    continue;
+                    panic!("{kind}: no derivative for {param:?}");
                 };
-                assert!(!refused, "{kind}: unexpected derivative for {param:?}");
                 let fd = (plus[p].0 - minus[p].0) / (2.0 * h);
                 let scale = plus[p].0.abs().max(1e-12) / v.abs();
                 assert!(

@@ -659,6 +659,74 @@ pub fn tendon_parameter_derivatives(
     }
 }
 
+/// Derivatives of [`tendon_force_rate`] with respect to a length parameter q (L_s or L_opt)
+/// at fixed (l̃, ṽ, L_MTU, L̇_MTU): `(∂Ḟ/∂q, ∂/∂q of ∂Ḟ/∂(l̃, ṽ, L_MTU, L̇_MTU))` (the FDOT
+/// criterion's parameter derivatives, `crate::criteria`).
+///
+/// Ḟ = F_max A D with A = f′(x)/e (dF_SE/dL_SE over F_max), e = ε_SE L_s, x the normalised
+/// extension of [`tendon_parameter_derivatives`] and D = L̇_SE = L̇_MTU − L_opt ρ′(l̃) ṽ. Over
+/// w = (l̃, ṽ, L, L̇): `x_w = (−L_opt ρ′/e, 0, 1/e, 0)`, `A_w = f″ x_w/e`,
+/// `D_w = (−L_opt ρ″ ṽ, −L_opt ρ′, 0, 1)`; then `Ḟ_q = F_max (A_q D + A D_q)` and
+/// `Ḟ_wq = F_max (A_wq D + A_w D_q + A_q D_w + A D_wq)` with
+/// - L_s: `x_q = −L_SE/(e L_s)`, `e_q = e/L_s`, so `A_q = f″ x_q/e − A/L_s` and
+///   `A_wq = f‴ x_q x_w/e − 2 f″ x_w/(e L_s)`; D does not depend on L_s;
+/// - L_opt: `x_q = −ρ/e`, `∂x_w/∂q = (−ρ′/e, 0, 0, 0)`, so `A_q = f″ x_q/e` and
+///   `A_wq = (f‴ x_q x_w + f″ ∂x_w/∂q)/e`; `D_q = −ρ′ ṽ`, `D_wq = (−ρ″ ṽ, −ρ′, 0, 0)`.
+pub fn tendon_force_rate_parameter_derivatives(
+    m: &MuscleParams,
+    q: TendonLength,
+    l_norm: f64,
+    v_norm: f64,
+    mtu_length: f64,
+    mtu_velocity: f64,
+) -> (f64, [f64; 4]) {
+    let tendon = TendonAt::new(m, l_norm, mtu_length);
+    let (rho, r1, r2) = (
+        tendon.projection.rho,
+        tendon.projection.d_rho,
+        tendon.projection.d2_rho,
+    );
+    let e = tendon.extension_at_fmax;
+    let (ls, lo) = (m.tendon_slack_length, m.optimal_length);
+    let (_, f1, f2, f3) = QuadraticElastic::eval3(tendon.extension);
+    let a = f1 / e;
+    let d = mtu_velocity - lo * r1 * v_norm;
+    let x_w = [-lo * r1 / e, 0.0, 1.0 / e, 0.0];
+    let a_w = x_w.map(|v| f2 * v / e);
+    let d_w = [-lo * r2 * v_norm, -lo * r1, 0.0, 1.0];
+    let (a_q, a_wq, d_q, d_wq) = match q {
+        TendonLength::Slack => {
+            let x_q = -tendon.length / (e * ls);
+            (
+                f2 * x_q / e - a / ls,
+                x_w.map(|v| f3 * x_q * v / e - 2.0 * f2 * v / (e * ls)),
+                0.0,
+                [0.0; 4],
+            )
+        }
+        TendonLength::OptimalFibre => {
+            let x_q = -rho / e;
+            let dx_w = [-r1 / e, 0.0, 0.0, 0.0];
+            let mut a_wq = [0.0; 4];
+            for k in 0..4 {
+                a_wq[k] = (f3 * x_q * x_w[k] + f2 * dx_w[k]) / e;
+            }
+            (
+                f2 * x_q / e,
+                a_wq,
+                -r1 * v_norm,
+                [-r2 * v_norm, -r1, 0.0, 0.0],
+            )
+        }
+    };
+    let fm = m.max_force;
+    let mut d_fdot = [0.0; 4];
+    for k in 0..4 {
+        d_fdot[k] = fm * (a_wq[k] * d + a_w[k] * d_q + a_q * d_w[k] + a * d_wq[k]);
+    }
+    (fm * (a_q * d + a * d_q), d_fdot)
+}
+
 /// Static equilibrium (ṽ = 0) of a muscle at activation `a` and MTU length `L_MTU`, with the
 /// sensitivities of its fibre length and tendon force to (F_max, L_opt, L_slack, L_MTU).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -947,5 +1015,52 @@ mod tests {
             }
         }
         stats.assert_ok("tendon force-rate Hessian");
+    }
+
+    /// [`tendon_force_rate_parameter_derivatives`] against central differences of
+    /// [`tendon_force_rate`] (its value and four partials) over L_s and L_opt.
+    #[test]
+    fn tendon_force_rate_parameter_derivatives_match_fd() {
+        let mut st = 91u64;
+        let mut stats = DerivativeStats::default();
+        for &pen in &[0.0, 0.3] {
+            let m = test_muscle(pen);
+            for _ in 0..500 {
+                let l = 0.5 + 1.0 * lcg(&mut st);
+                let v = -8.0 + 11.0 * lcg(&mut st);
+                let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(&mut st) - 0.3);
+                let ldot = -0.5 + lcg(&mut st);
+                let y = [l, v, lmtu, ldot];
+                for q in [TendonLength::Slack, TendonLength::OptimalFibre] {
+                    let (dq, dwq) =
+                        tendon_force_rate_parameter_derivatives(&m, q, l, v, lmtu, ldot);
+                    let q0 = match q {
+                        TendonLength::Slack => m.tendon_slack_length,
+                        TendonLength::OptimalFibre => m.optimal_length,
+                    };
+                    let with = |value: f64| {
+                        let mut mm = m.clone();
+                        match q {
+                            TendonLength::Slack => mm.tendon_slack_length = value,
+                            TendonLength::OptimalFibre => mm.optimal_length = value,
+                        }
+                        tendon_force_rate(&mm, l, v, lmtu, ldot)
+                    };
+                    stats.record(
+                        &format!("dFdot/d{q:?} at {y:?}"),
+                        dq,
+                        fd_reference(|t| with(t).0, q0, 1e-7),
+                    );
+                    for k in 0..4 {
+                        stats.record(
+                            &format!("d(dFdot/dw{k})/d{q:?} at {y:?}"),
+                            dwq[k],
+                            fd_reference(|t| with(t).1[k], q0, 1e-7),
+                        );
+                    }
+                }
+            }
+        }
+        stats.assert_ok("tendon force-rate parameter derivatives");
     }
 }

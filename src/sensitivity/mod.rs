@@ -417,6 +417,32 @@ fn jacobian(
     Ok(s.into_iter().zip(v).collect())
 }
 
+/// The Jacobian and the Hessian of the Lagrangian at a point: what K is assembled from.
+struct Curvature {
+    jac: Vec<JacobianEntry>,
+    /// Lower-triangle structure and values.
+    hs: Vec<(usize, usize)>,
+    hv: Vec<f64>,
+}
+
+impl Curvature {
+    fn evaluate(
+        t: &mut Transcription<PedalingDae>,
+        x: &[f64],
+        lambda: &[f64],
+    ) -> Result<Curvature, SensitivityError> {
+        let jac = jacobian(t, x)?;
+        let hs = t.hessian_structure();
+        let mut hv = vec![0.0; hs.len()];
+        if !t.hessian_values(x, 1.0, lambda, &mut hv) {
+            return Err(SensitivityError::Evaluation(
+                "the Hessian of the Lagrangian is not finite at the solution".into(),
+            ));
+        }
+        Ok(Curvature { jac, hs, hv })
+    }
+}
+
 /// Everything evaluated at the optimum that does not depend on the active set: computed once
 /// and shared by the active-set policies [`analyse`] tries.
 struct AtOptimum {
@@ -442,14 +468,7 @@ impl AtOptimum {
         parameters: &[ModelParameter],
         outcomes: &[Outcome],
     ) -> Result<AtOptimum, SensitivityError> {
-        let jac = jacobian(t, x)?;
-        let hs = t.hessian_structure();
-        let mut hv = vec![0.0; hs.len()];
-        if !t.hessian_values(x, 1.0, mult.g, &mut hv) {
-            return Err(SensitivityError::Evaluation(
-                "the Hessian of the Lagrangian is not finite at the solution".into(),
-            ));
-        }
+        let Curvature { jac, hs, hv } = Curvature::evaluate(t, x, mult.g)?;
         let mut values = Vec::new();
         let mut grads = Vec::new();
         for o in outcomes {
@@ -517,8 +536,10 @@ pub fn analyse(
     if t.dae.structure().hessian_pattern.is_none() || !t.has_hessian() {
         return Err(SensitivityError::NoHessian);
     }
-    let evaluated = AtOptimum::evaluate(t, x, mult, parameters, outcomes)?;
-    let (residual, at) = stationarity(t, x, mult, &evaluated.jac)?;
+    let curvature = Curvature::evaluate(t, x, mult.g)?;
+    // Everything else at Ipopt's iterate only where a polish fails (then computed once).
+    let mut at_iterate = None;
+    let (residual, at) = stationarity(t, x, mult, &curvature.jac)?;
     if residual.is_nan() || residual > STATIONARITY_LIMIT {
         return Err(SensitivityError::NotStationary {
             residual,
@@ -533,7 +554,8 @@ pub fn analyse(
         mult,
         parameters,
         outcomes,
-        &evaluated,
+        &curvature,
+        &mut at_iterate,
         active.clone(),
         residual,
         started,
@@ -554,7 +576,8 @@ pub fn analyse(
             mult,
             parameters,
             outcomes,
-            &evaluated,
+            &curvature,
+            &mut at_iterate,
             with_weak_policy(&active, policy),
             residual,
             started,
@@ -845,10 +868,9 @@ fn polish(
     x: &[f64],
     mult: MultiplierSlices,
     active: &ActiveSet,
-    jac: &[JacobianEntry],
-    hs: &[(usize, usize)],
-    hv: &[f64],
+    curvature: &Curvature,
 ) -> Result<PolishedPoint, String> {
+    let Curvature { jac, hs, hv } = curvature;
     let (n, m) = (t.n_x(), t.n_g());
     let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
     t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
@@ -1084,20 +1106,13 @@ fn polished_analysis(
     mult: MultiplierSlices,
     parameters: &[ModelParameter],
     outcomes: &[Outcome],
-    evaluated: &AtOptimum,
+    curvature: &Curvature,
+    at_iterate: &mut Option<AtOptimum>,
     active: ActiveSet,
     residual: f64,
     started: std::time::Instant,
 ) -> Result<Analysis, SensitivityError> {
-    match polish(
-        t,
-        x,
-        mult,
-        &active,
-        &evaluated.jac,
-        &evaluated.hs,
-        &evaluated.hv,
-    ) {
+    match polish(t, x, mult, &active, curvature) {
         Ok(p) => {
             let at = AtOptimum::evaluate(t, &p.x, p.multipliers(), parameters, outcomes)?;
             analyse_with(
@@ -1112,17 +1127,23 @@ fn polished_analysis(
                 started,
             )
         }
-        Err(why) => analyse_with(
-            t,
-            mult,
-            parameters,
-            outcomes,
-            evaluated,
-            active,
-            residual,
-            Err(why),
-            started,
-        ),
+        Err(why) => {
+            if at_iterate.is_none() {
+                *at_iterate = Some(AtOptimum::evaluate(t, x, mult, parameters, outcomes)?);
+            }
+            let evaluated = at_iterate.as_ref().expect("evaluated just now");
+            analyse_with(
+                t,
+                mult,
+                parameters,
+                outcomes,
+                evaluated,
+                active,
+                residual,
+                Err(why),
+                started,
+            )
+        }
     }
 }
 
