@@ -52,6 +52,19 @@ fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
         .skip(1)
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
+            // The central difference is the mean of the forward and backward ones (re-solves at
+            // p ± δ and at p), and a row whose two one-sided differences disagree says so.
+            let (central, forward, backward): (f64, f64, f64) = (
+                f[3].parse().unwrap(),
+                f[8].parse().unwrap(),
+                f[9].parse().unwrap(),
+            );
+            assert!(
+                (0.5 * (forward + backward) - central).abs() <= 1e-9 * central.abs(),
+                "{l}"
+            );
+            let disagree = (forward - backward).abs() > 0.5 * forward.abs().max(backward.abs());
+            assert_eq!(disagree, f[10] != "\"\"", "{l}");
             (
                 f[0].to_string(),
                 f[1].to_string(),

@@ -7,7 +7,8 @@
 //! - `sensitivities.md` — the ranked tables, the envelope check, the weakly active bounds;
 //! - `elasticities.svg` — the largest elasticities per outcome;
 //! - with `--validate`, `validation.csv` — predicted dm/dp against central differences of
-//!   warm-started re-solves at p (1 ± step).
+//!   warm-started re-solves at p (1 ± step), with the forward and backward differences from a
+//!   re-solve at p ([`ValidationRow`]).
 
 use crate::commands::solve::{SolutionFile, default_ipopt};
 use crate::criteria::CriterionConfig;
@@ -43,8 +44,9 @@ pub struct SensitivityArgs {
     /// Reference data CSV the solve used (default: the compiled-in Park & Caldwell data).
     #[arg(long)]
     pub reference: Option<PathBuf>,
-    /// Also re-solve at p (1 ± step) for these parameters (comma-separated) and compare the
-    /// central difference with the prediction.
+    /// Also re-solve at p (1 ± step) for these parameters (comma-separated), and once at p,
+    /// and compare the prediction with the central difference (the forward and backward
+    /// differences are reported; a row where they disagree is flagged).
     #[arg(long, value_delimiter = ',')]
     pub validate: Vec<String>,
     /// Relative step of --validate.
@@ -202,17 +204,40 @@ fn parse_outcomes(names: &[String]) -> Result<Vec<Outcome>, String> {
 }
 
 /// One row of the validation table.
+///
+/// Three warm-started re-solves, at p + δ, p − δ and p itself (m₊, m₋, m₀; the last shared
+/// by every parameter), give the central difference (m₊ − m₋)/2δ, which the prediction is
+/// compared with, and the forward and backward differences (m₊ − m₀)/δ and (m₀ − m₋)/δ,
+/// which are reported. A one-sided difference carries the optimum's curvature, O(δ), which
+/// near weakly active bounds is large even where the derivative is one-sided: on the ACT10
+/// N = 50 optimum (`--tol 1e-11`, δ = 0.1 %, 2026-12-24) the metabolic derivative over the
+/// seat-tube angle, flagged valid for p decreasing, is 0.61 % from the central difference and
+/// 11.9 % from the backward one (the two one-sided differences differ by 22 %). Where the
+/// forward and backward differences disagree by more than [`ONE_SIDED_DISAGREEMENT`] of the
+/// larger, the row says so: the optimum is not smooth there, or a re-solve reached another
+/// local optimum (try another `--step`).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ValidationRow {
     pub parameter: String,
     pub outcome: String,
     pub predicted: f64,
+    /// The central difference.
     pub resolved: f64,
     pub relative_error: f64,
     pub validity: String,
-    /// Iterations of the two re-solves.
+    pub forward: f64,
+    pub backward: f64,
+    /// Empty, or what makes the row doubtful (module docs above).
+    pub note: String,
+    /// Iterations of the re-solves at p + δ and p − δ.
     pub iterations: [usize; 2],
 }
+
+/// Relative disagreement of the forward and backward differences above which a validation
+/// row is flagged ([`ValidationRow`]): well above the 22 % curvature measured there, well
+/// below the jump of a re-solve to another optimum (FDOT N = 50, RECT L_s at δ = 0.03 %: a
+/// central difference 4 orders of magnitude above the prediction).
+pub const ONE_SIDED_DISAGREEMENT: f64 = 0.5;
 
 /// The outcomes of the optimum re-solved with parameter `p` at `value`, warm-started from
 /// the stored solution.
@@ -372,6 +397,17 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
     }
     // Validation by re-solves.
     let mut validation = Vec::new();
+    // m₀: the optimum re-solved at the stored parameters, as the ± re-solves are.
+    let base = match validate.first() {
+        Some(p) => {
+            let value = p.value(&loaded.model);
+            if !args.quiet {
+                eprintln!("re-solving at the stored parameters");
+            }
+            resolve_outcomes(&loaded, args.reference.as_deref(), *p, value, &outcomes)?.0
+        }
+        None => Vec::new(),
+    };
     for p in &validate {
         let k = analysis
             .parameters
@@ -398,7 +434,19 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             &outcomes,
         )?;
         for (i, o) in outcomes.iter().enumerate() {
-            let resolved = (plus[i] - minus[i]) / (2.0 * dp);
+            let central = (plus[i] - minus[i]) / (2.0 * dp);
+            let forward = (plus[i] - base[i]) / dp;
+            let backward = (base[i] - minus[i]) / dp;
+            let resolved = central;
+            let disagree = (forward - backward).abs()
+                > ONE_SIDED_DISAGREEMENT * forward.abs().max(backward.abs());
+            let note = if disagree {
+                format!(
+                    "forward {forward:.3e} and backward {backward:.3e} differences disagree: not smooth here or a re-solve reached another local optimum"
+                )
+            } else {
+                String::new()
+            };
             let predicted = s.derivatives[i];
             validation.push(ValidationRow {
                 parameter: s.name.clone(),
@@ -407,6 +455,9 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
                 resolved,
                 relative_error: (predicted - resolved).abs() / resolved.abs().max(1e-300),
                 validity: s.validity.name().to_string(),
+                forward,
+                backward,
+                note,
                 iterations: [it_plus, it_minus],
             });
         }
@@ -472,12 +523,12 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
     write("elasticities.svg", &svg)?;
     if !validation.is_empty() {
         let mut v = String::from(
-            "parameter,outcome,predicted,resolved,relative_error,validity,iterations_plus,iterations_minus\n",
+            "parameter,outcome,predicted,resolved,relative_error,validity,iterations_plus,iterations_minus,forward,backward,note\n",
         );
         for r in &validation {
             let _ = writeln!(
                 v,
-                "{},{},{:e},{:e},{:e},{},{},{}",
+                "{},{},{:e},{:e},{:e},{},{},{},{:e},{:e},\"{}\"",
                 r.parameter,
                 r.outcome,
                 r.predicted,
@@ -485,7 +536,10 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
                 r.relative_error,
                 r.validity,
                 r.iterations[0],
-                r.iterations[1]
+                r.iterations[1],
+                r.forward,
+                r.backward,
+                r.note.replace('"', "'")
             );
         }
         write("validation.csv", &v)?;
@@ -571,7 +625,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         print_top(&analysis, &reported, 10);
         if !validation.is_empty() {
             println!(
-                "\nvalidation (central difference of re-solves at ±{:.1} %):",
+                "\nvalidation (central difference of re-solves at ±{:.1} %; forward and backward differences from a re-solve at p):",
                 100.0 * args.step
             );
             println!("{}", validation_table(&validation));
@@ -643,18 +697,21 @@ fn csv(a: &Analysis, reported: &[usize]) -> String {
 
 fn validation_table(rows: &[ValidationRow]) -> String {
     let mut s = String::from(
-        "| parameter | outcome | predicted dm/dp | re-solved (central difference) | relative error | validity |\n|---|---|---|---|---|---|\n",
+        "| parameter | outcome | predicted dm/dp | re-solved (central difference) | relative error | forward / backward difference | validity | note |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.6e} | {:.6e} | {:.2} % | {} |",
+            "| {} | {} | {:.6e} | {:.6e} | {:.2} % | {:.4e} / {:.4e} | {} | {} |",
             r.parameter,
             r.outcome,
             r.predicted,
             r.resolved,
             100.0 * r.relative_error,
-            r.validity
+            r.forward,
+            r.backward,
+            r.validity,
+            r.note
         );
     }
     s
