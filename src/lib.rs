@@ -46,3 +46,10 @@ pub mod sweep;
 pub mod system;
 pub mod transcription;
 pub mod validation;
+
+/// The unit tests' scratch directories (removed when the test passes): the integration tests'
+/// guard, one file for both.
+#[cfg(test)]
+#[allow(dead_code)]
+#[path = "../tests/support/scratch.rs"]
+mod test_scratch;

@@ -1,7 +1,10 @@
 //! Integration tests of the simulated-annealing optimiser (`pedalopt::annealing`).
 
+mod support;
+
 use std::f64::consts::{E, PI};
 use std::sync::atomic::{AtomicU64, Ordering};
+use support::scratch::Scratch;
 
 use pedalopt::annealing::{
     AnnealError, AnnealResult, AnnealSettings, Annealer, Bounds, Checkpoint, MultiStart, Progress,
@@ -302,12 +305,10 @@ fn periodic_checkpoints_resume_exactly_and_files_round_trip() {
         Some(Termination::Converged)
     );
 
-    let dir = std::env::temp_dir().join(format!("pedalopt-anneal-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("anneal");
     let path = dir.join("ckpt.json");
     saved[1].save(&path).unwrap();
     let loaded = Checkpoint::load(&path).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(loaded, saved[1]);
 
     let resumed = Annealer::new(rosenbrock, bounds.clone(), settings.clone())

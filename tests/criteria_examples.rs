@@ -8,6 +8,7 @@ use pedalopt::criteria::CriterionConfig;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use support::cli::pedalopt;
+use support::scratch::Scratch;
 
 fn files() -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/criteria");
@@ -60,7 +61,7 @@ fn every_term_kind_has_an_example_and_each_solves() {
             .join(format!("term_{k}.toml"));
         assert!(f.is_file(), "{}", f.display());
     }
-    let out = std::env::temp_dir().join(format!("pedalopt-criteria-{}", std::process::id()));
+    let out = Scratch::absent("criteria");
     for f in files.iter().filter(|f| {
         f.file_name()
             .is_some_and(|n| n.to_string_lossy().starts_with("term_"))

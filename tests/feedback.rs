@@ -3,20 +3,16 @@
 //! the total evaluations and an estimated time, split-model prints its stages and writes its
 //! report to a file instead of stdout.
 
+mod support;
+
 use std::path::PathBuf;
 use std::process::Command;
+use support::scratch::Scratch;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pedalopt");
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pedalopt_feedback_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn run(args: &[&str]) -> (i32, String, String) {
@@ -34,7 +30,7 @@ fn run(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn solve_prints_progress_lines_without_a_terminal() {
-    let dir = temp_dir("solve");
+    let dir = Scratch::new("feedback-solve");
     let out = dir.join("s");
     let (code, _, err) = run(&[
         "solve",
@@ -70,12 +66,11 @@ fn solve_prints_progress_lines_without_a_terminal() {
         out.to_str().unwrap(),
     ]);
     assert!(!err.lines().any(|l| l.starts_with('[')), "{err}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn anneal_states_the_budget_per_run_and_in_total() {
-    let dir = temp_dir("anneal");
+    let dir = Scratch::new("feedback-anneal");
     let config = dir.join("shooting.toml");
     std::fs::write(
         &config,
@@ -105,12 +100,11 @@ fn anneal_states_the_budget_per_run_and_in_total() {
         err.contains("in total 6 evaluations") && err.contains("estimated time"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn split_model_prints_stages_and_writes_its_report_to_a_file() {
-    let dir = temp_dir("split");
+    let dir = Scratch::new("feedback-split");
     let out = dir.join("x.toml");
     let (code, stdout, err) = run(&[
         "split-model",
@@ -137,5 +131,4 @@ fn split_model_prints_stages_and_writes_its_report_to_a_file() {
         "stdout is a short summary, not the report:\n{stdout}"
     );
     assert!(stdout.contains("x.fit.md"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,6 +13,8 @@
 //! total, `PEDALOPT_FUZZ_SEED=<s>` the seed, `PEDALOPT_FUZZ_DEEP=1` also simulates 0.05 s of
 //! every accepted mutation of the standard model (under the example excitation).
 
+mod support;
+
 use pedalopt::commands::solve::SolutionFile;
 use pedalopt::criteria::CriterionConfig;
 use pedalopt::model::Model;
@@ -20,6 +22,7 @@ use pedalopt::shooting::ShootingConfig;
 use pedalopt::system::System;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
+use support::scratch::Scratch;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -197,13 +200,6 @@ struct Target<'a> {
     load: Loader<'a>,
 }
 
-fn temp_dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pedalopt_fuzz_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// A small solution.json and an annealing checkpoint, made by tiny runs.
 fn small_results(dir: &Path) -> (String, String) {
     let sol_dir = dir.join("solve");
@@ -265,7 +261,7 @@ fn mutated_inputs_never_panic() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(12);
-    let dir = temp_dir();
+    let dir = Scratch::new("fuzz");
     let (solution_text, checkpoint_text) = small_results(&dir);
     let standard = pedalopt::commands::load_system(&root().join("models/standard.toml")).unwrap();
     let reference = pedalopt::outputs::load_reference(None, standard.model.crank_length).unwrap();
@@ -467,7 +463,6 @@ fn mutated_inputs_never_panic() {
         }
     }
     std::panic::set_hook(previous);
-    let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
         "{cases} mutated inputs: {errs} named errors, {} accepted, {} panics",
         cases - errs - panics.len(),

@@ -1,9 +1,12 @@
 //! Tests of the output I/O utilities (`pedalopt::io`) and the experimental reference data
 //! (`pedalopt::reference`).
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
+use support::scratch::Scratch;
 
 use pedalopt::io::plot::LegendPosition;
 use pedalopt::io::{
@@ -15,20 +18,12 @@ use pedalopt::reference::{
     SampledChannel,
 };
 
-/// A fresh, empty directory under the system temp dir, unique to this test.
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pedalopt-io-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 // ---------------------------------------------------------------------------------------------
 // CSV
 
 #[test]
 fn csv_round_trips_exactly_with_comments_and_non_finite_values() {
-    let dir = temp_dir("csv-roundtrip");
+    let dir = Scratch::new("io-csv-roundtrip");
     let path = dir.join("series.csv");
     let theta: Vec<f64> = (0..5).map(|k| k as f64 * 90.0).collect();
     let torque = vec![1.0 / 3.0, -2.5e-7, 1e20, f64::NAN, 0.1 + 0.2];
@@ -52,7 +47,6 @@ fn csv_round_trips_exactly_with_comments_and_non_finite_values() {
     for (a, b) in back.column("crank_torque").unwrap().iter().zip(&torque) {
         assert_eq!(a.to_bits(), b.to_bits());
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -124,7 +118,7 @@ struct Summary {
 
 #[test]
 fn json_is_deterministic_pretty_with_trailing_newline_and_reads_back() {
-    let dir = temp_dir("json");
+    let dir = Scratch::new("io-json");
     let path = dir.join("summary.json");
     let mut work = BTreeMap::new();
     work.insert("VAST".to_owned(), 30.5);
@@ -157,7 +151,6 @@ fn json_is_deterministic_pretty_with_trailing_newline_and_reads_back() {
     assert!(err.to_string().contains("bad.json"), "{err}");
     let err = read_json::<Summary>(dir.join("missing.json")).unwrap_err();
     assert!(err.to_string().contains("missing.json"), "{err}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -181,7 +174,7 @@ fn degrees() -> Vec<f64> {
 
 #[test]
 fn svg_figure_contains_titles_labels_legends_and_paths() {
-    let dir = temp_dir("svg");
+    let dir = Scratch::new("io-svg");
     let path = dir.join("figure.svg");
     let x = degrees();
     let mean: Vec<f64> = x.iter().map(|d| 10.0 * d.to_radians().sin()).collect();
@@ -282,7 +275,6 @@ fn svg_figure_contains_titles_labels_legends_and_paths() {
     assert!(!svg.contains("NaN"), "NaN leaked into the SVG");
     // Same figure, same bytes.
     assert_eq!(svg, render_svg(&fig).unwrap());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -4,10 +4,13 @@
 //! Solves run one at a time behind the adapter's global lock, so these tests are safe under the
 //! default multi-threaded test runner.
 
+mod support;
+
 use pedalopt::solver::{
     IpoptOption, IpoptSettings, IterationInfo, NlpProblem, NlpScaling, NlpScalingMethod,
     SolveStatus, SolverError, solve, solve_from,
 };
+use support::scratch::Scratch;
 
 // ---------------------------------------------------------------------------------------------
 // HS071
@@ -220,7 +223,8 @@ fn hs071_with_typed_settings() {
 
 #[test]
 fn output_file_receives_ipopt_log() {
-    let path = std::env::temp_dir().join(format!("pedalopt-ipopt-{}.log", std::process::id()));
+    let dir = Scratch::new("ipopt");
+    let path = dir.join("ipopt.log");
     let settings = IpoptSettings {
         output_file: Some(path.clone()),
         file_print_level: 5,
@@ -229,7 +233,6 @@ fn output_file_receives_ipopt_log() {
     let report = solve(&mut Hs071::default(), &settings, None).unwrap();
     assert!(report.is_success());
     let log = std::fs::read_to_string(&path).unwrap();
-    std::fs::remove_file(&path).ok();
     assert!(
         log.contains("EXIT: Optimal Solution Found"),
         "log was:\n{log}"

@@ -3,11 +3,14 @@
 //! criterion exponents (too large, or on a term without one), temperature_reduction,
 //! a spindle with 3 values, split-model --starts 0, a nonsense path polynomial in check-model.
 
+mod support;
+
 use pedalopt::criteria::CriterionConfig;
 use pedalopt::model::Model;
 use pedalopt::shooting::ShootingConfig;
 use std::path::PathBuf;
 use std::process::Command;
+use support::scratch::Scratch;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pedalopt");
 
@@ -31,13 +34,6 @@ fn run(args: &[&str]) -> (i32, String) {
     )
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pedalopt_limits_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 #[test]
 fn run_size_limits_with_overrides() {
     use pedalopt::commands::{simulate::check_revolutions, solve::check_nodes};
@@ -55,7 +51,7 @@ fn run_size_limits_with_overrides() {
     assert!(e.contains("solve --allow-large"), "{e}");
     assert!(pedalopt::commands::solve::check_nodes_capped(50).is_ok());
     // Through the binary: exit 2 at once, nothing written.
-    let dir = temp_dir("size");
+    let dir = Scratch::new("limits-size");
     let out = dir.join("r");
     let (code, err) = run(&[
         "simulate",
@@ -80,7 +76,6 @@ fn run_size_limits_with_overrides() {
     ]);
     assert!(code == 2 && err.contains("--nodes 100000"), "{err}");
     assert!(!out.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -179,7 +174,7 @@ fn nonsense_path_polynomial_is_named_by_check_model() {
     let e = Model::from_toml_str(&broken, "broken.toml").unwrap_err();
     assert!(e.fields().contains(&"muscle[GMAX].path.hip"), "{e}");
     assert!(e.to_string().contains("moment arm"), "{e}");
-    let dir = temp_dir("path");
+    let dir = Scratch::new("limits-path");
     let p = dir.join("broken.toml");
     std::fs::write(&p, &broken).unwrap();
     let (code, err) = run(&["check-model", p.to_str().unwrap()]);
@@ -198,12 +193,11 @@ fn nonsense_path_polynomial_is_named_by_check_model() {
         let (code, err) = run(&["check-model", &format!("models/{m}.toml")]);
         assert_eq!(code, 0, "{m}: {err}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn split_model_starts_zero_is_refused() {
-    let dir = temp_dir("starts");
+    let dir = Scratch::new("limits-starts");
     let out = dir.join("x.toml");
     let (code, err) = run(&[
         "split-model",
@@ -217,7 +211,6 @@ fn split_model_starts_zero_is_refused() {
     ]);
     assert!(code == 2 && err.contains("--starts"), "{err}");
     assert!(!out.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -7,6 +7,7 @@ mod support;
 use pedalopt::io::sto::read_sto;
 use std::path::Path;
 use support::cli::solve_standard;
+use support::scratch::Scratch;
 
 fn csv_column(path: &Path, name: &str) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap();
@@ -23,8 +24,7 @@ fn csv_column(path: &Path, name: &str) -> Vec<f64> {
 
 #[test]
 fn sto_files_read_back_to_the_solution() {
-    let out = std::env::temp_dir().join(format!("pedalopt-sto-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = Scratch::absent("sto");
     solve_standard("ACT", 8, &out);
     let sol: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();

@@ -9,10 +9,13 @@
 //!   target (length RMS ≤ 1 mm, moment-arm RMS ≤ 2 mm) where it can, and the one miss is where
 //!   the wrap geometry is not smooth.
 
+mod support;
+
 use pedalopt::pathfit::{FitReport, Geometry, Joint, JointAngles, run_fit_paths};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::OnceLock;
+use support::scratch::Scratch;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -462,8 +465,7 @@ fn fit_meets_the_acceptance_target_except_where_the_wrap_is_not_smooth() {
 
 #[test]
 fn a_model_muscle_missing_from_the_muscle_map_is_named() {
-    let dir = std::env::temp_dir().join(format!("pedalopt-park-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("park");
     let model = dir.join("model.toml");
     let text = std::fs::read_to_string(root().join("models/standard.toml"))
         .unwrap()
@@ -479,7 +481,6 @@ fn a_model_muscle_missing_from_the_muscle_map_is_named() {
             && msg.contains("park2022_paths.toml"),
         "{msg}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Independent plausibility of the whole chain (transcription, joint frames, wraps): at a

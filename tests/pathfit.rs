@@ -7,12 +7,15 @@
 //! - fit errors are small;
 //! - writing into a model file keeps everything else intact.
 
+mod support;
+
 use pedalopt::pathfit::{
     FitReport, Geometry, Joint, JointAngles, PathFitError, PathPolynomial, run_fit_paths,
     write_paths_into_model,
 };
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use support::scratch::Scratch;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -38,13 +41,6 @@ fn report() -> &'static FitReport {
         )
         .expect("fit runs")
     })
-}
-
-/// A scratch directory unique to this test process and name.
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pedalopt-pathfit-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 // ------------------------------------------------------------------------------------------
@@ -620,7 +616,7 @@ fn conditional_switches_inside_the_range_are_reported() {
 
 #[test]
 fn writing_paths_keeps_the_rest_of_the_model_file() {
-    let dir = scratch_dir("write");
+    let dir = Scratch::new("pathfit-write");
     let model = dir.join("standard.toml");
     let original = std::fs::read_to_string(root().join("models/standard.toml")).unwrap();
     std::fs::write(&model, &original).unwrap();
@@ -693,7 +689,6 @@ fn writing_paths_keeps_the_rest_of_the_model_file() {
     for pair in headers[first..].chunks(2) {
         assert_eq!(pair, ["[[muscle]]", "[muscle.path]"]);
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -731,7 +726,7 @@ fn committed_model_file_holds_the_current_fit() {
 
 #[test]
 fn errors_name_the_missing_muscle_and_files() {
-    let dir = scratch_dir("missing");
+    let dir = Scratch::new("pathfit-missing");
     let model = dir.join("model.toml");
     let text = std::fs::read_to_string(root().join("models/standard.toml"))
         .unwrap()
@@ -766,5 +761,4 @@ fn errors_name_the_missing_muscle_and_files() {
         msg.contains("model.toml") && msg.contains("path_fit.ankle_dorsiflexion_deg"),
         "{msg}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -4,8 +4,9 @@
 
 mod support;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
+use support::scratch::Scratch;
 
 fn pedalopt(args: &[&std::ffi::OsStr]) -> Output {
     support::cli::pedalopt(args)
@@ -35,9 +36,7 @@ fn solve(criterion: &str, out: &Path) {
 
 #[test]
 fn several_results_share_one_set_of_figures() {
-    let work: PathBuf = std::env::temp_dir().join(format!("pedalopt_plot_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
+    let work = Scratch::new("plot");
     let (act, stress, sim) = (work.join("act"), work.join("stress"), work.join("sim"));
     solve("ACT", &act);
     solve("STRESS", &stress);
@@ -133,5 +132,4 @@ fn several_results_share_one_set_of_figures() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--labels gives 1 labels for 2 results"));
     assert!(!fresh.exists(), "a refused plot leaves no directory");
-    std::fs::remove_dir_all(&work).unwrap();
 }

@@ -9,6 +9,8 @@ use pedalopt::transcription::Scheme;
 
 mod common;
 
+use common::scratch::Scratch;
+
 fn system() -> System {
     common::standard_system()
 }
@@ -72,8 +74,7 @@ fn repeated_solves_are_bit_identical() {
 #[test]
 fn solves_in_separate_processes_write_identical_solutions() {
     let exe = env!("CARGO_BIN_EXE_pedalopt");
-    let dir = std::env::temp_dir().join(format!("pedalopt-repro-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = Scratch::absent("repro");
     let mut files = Vec::new();
     for run in 0..2 {
         let out = dir.join(format!("run{run}"));
@@ -97,7 +98,6 @@ fn solves_in_separate_processes_write_identical_solutions() {
         files[0] == files[1],
         "solution.json differs between two runs"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -105,9 +105,7 @@ fn an_ipopt_options_file_in_the_working_directory_is_ignored() {
     // Ipopt reads `ipopt.opt` from the working directory unless told otherwise; a stray
     // file must not change a result (here it would stop the solve after one iteration).
     let exe = env!("CARGO_BIN_EXE_pedalopt");
-    let dir = std::env::temp_dir().join(format!("pedalopt-optfile-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("optfile");
     std::fs::write(dir.join("ipopt.opt"), "max_iter 1\n").unwrap();
     let status = std::process::Command::new(exe)
         .current_dir(&dir)
@@ -131,5 +129,4 @@ fn an_ipopt_options_file_in_the_working_directory_is_ignored() {
         status.success(),
         "the solve must converge: ipopt.opt was read"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

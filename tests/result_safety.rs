@@ -5,21 +5,17 @@
 //! re-simulates each side on its own model, and `split-model` never overwrites its input.
 //! Solves are tiny (N = 4, a few iterations), anneals a few evaluations.
 
+mod support;
+
 use pedalopt::io::result_dir::{ResultDir, ResultDirError, hash_bytes};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use support::scratch::Scratch;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pedalopt");
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pedalopt_results_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 struct Run {
@@ -77,7 +73,7 @@ fn finished(r: &Run) -> bool {
 
 #[test]
 fn solve_refuses_an_existing_result_and_force_replaces_it() {
-    let dir = temp_dir("overwrite");
+    let dir = Scratch::new("results-overwrite");
     let model = model_copy(&dir, "m.toml");
     let out = dir.join("s");
     let r = tiny_solve(&model, &out, &[]);
@@ -106,12 +102,11 @@ fn solve_refuses_an_existing_result_and_force_replaces_it() {
         .filter(|n| n.contains(".partial-") || n.contains(".old-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn result_dir_is_complete_or_absent() {
-    let dir = temp_dir("atomic");
+    let dir = Scratch::new("results-atomic");
     let target = dir.join("r");
     // A failure while the files are written (here: an error after the first file) leaves no
     // target directory and no temporary one.
@@ -155,12 +150,11 @@ fn result_dir_is_complete_or_absent() {
     );
     assert!(other.join("standard.toml").is_file());
     assert!(ResultDir::prepare(Path::new("."), true, "--out").is_err());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn output_location_is_checked_before_any_work() {
-    let dir = temp_dir("early");
+    let dir = Scratch::new("results-early");
     let file = dir.join("a_file");
     std::fs::write(&file, "not a directory").unwrap();
     let bad = file.join("out");
@@ -214,12 +208,11 @@ fn output_location_is_checked_before_any_work() {
         t.elapsed().as_secs_f64() < 60.0,
         "the refusals came after work"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn readers_refuse_a_result_of_another_model() {
-    let dir = temp_dir("hash");
+    let dir = Scratch::new("results-hash");
     let model = model_copy(&dir, "m.toml");
     let out = dir.join("s");
     assert!(finished(&tiny_solve(&model, &out, &[])));
@@ -273,12 +266,11 @@ fn readers_refuse_a_result_of_another_model() {
     // Restored, all accept again.
     std::fs::write(&model, &bytes).unwrap();
     assert_eq!(run(&["verify", s(&out)]).code, 0);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn compare_resimulates_each_side_on_its_own_model() {
-    let dir = temp_dir("compare");
+    let dir = Scratch::new("results-compare");
     let a_model = model_copy(&dir, "a.toml");
     let b_model = dir.join("b.toml");
     // b's model differs from a's in its text (so its hash), not in its dynamics: a 3-iteration
@@ -319,7 +311,6 @@ fn compare_resimulates_each_side_on_its_own_model() {
     // The output is not replaced without --force.
     let r = run(&["compare", s(&a), s(&a), "--out", s(&md)]);
     assert!(r.code == 2 && r.stderr.contains("exists"), "{}", r.stderr);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn shooting_config(dir: &Path) -> PathBuf {
@@ -356,7 +347,7 @@ fn tiny_anneal(model: &Path, config: &Path, out: &Path, budget: &str, extra: &[&
 
 #[test]
 fn anneal_needs_resume_or_force_and_refine_checks_the_model() {
-    let dir = temp_dir("anneal");
+    let dir = Scratch::new("results-anneal");
     let model = model_copy(&dir, "m.toml");
     let config = shooting_config(&dir);
     let out = dir.join("a");
@@ -402,12 +393,11 @@ fn anneal_needs_resume_or_force_and_refine_checks_the_model() {
         r.stderr
     );
     assert!(!out.join("refined").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn guess_is_validated() {
-    let dir = temp_dir("guess");
+    let dir = Scratch::new("results-guess");
     let model = root().join("models/standard.toml");
     let src = dir.join("s");
     assert!(finished(&tiny_solve(&model, &src, &[])));
@@ -457,12 +447,11 @@ fn guess_is_validated() {
         "{}",
         r.stderr
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn old_results_without_a_hash_are_accepted_with_a_warning() {
-    let dir = temp_dir("legacy");
+    let dir = Scratch::new("results-legacy");
     let model = root().join("models/standard.toml");
     let out = dir.join("s");
     assert!(finished(&tiny_solve(&model, &out, &[])));
@@ -474,12 +463,11 @@ fn old_results_without_a_hash_are_accepted_with_a_warning() {
     let r = run(&["verify", s(&out)]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(r.stderr.contains("records no model hash"), "{}", r.stderr);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn split_model_never_overwrites_its_input() {
-    let dir = temp_dir("split");
+    let dir = Scratch::new("results-split");
     let model = model_copy(&dir, "m.toml");
     let before = std::fs::read(&model).unwrap();
     // The same file by another spelling of its path.
@@ -511,12 +499,11 @@ fn split_model_never_overwrites_its_input() {
     ]);
     assert!(r.code == 2 && r.stderr.contains("--force"), "{}", r.stderr);
     assert_eq!(std::fs::read_to_string(&existing).unwrap(), "keep");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn every_result_writer_refuses_an_existing_result() {
-    let dir = temp_dir("writers");
+    let dir = Scratch::new("results-writers");
     let out = dir.join("r");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("summary.json"), "{\"earlier\": true}").unwrap();
@@ -572,5 +559,4 @@ fn every_result_writer_refuses_an_existing_result() {
         );
     }
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -6,16 +6,7 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use support::cli::{pedalopt, pedalopt_ok, stderr};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "pedalopt-sensitivity-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::scratch::Scratch;
 
 /// A tightly converged solve (the sensitivities need it: `CONSISTENCY_LIMIT`).
 fn solve(dir: &Path, criterion: &str, nodes: &str, extra: &[&str]) -> PathBuf {
@@ -70,7 +61,7 @@ fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
 /// derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16.
 #[test]
 fn predictions_match_re_solves_at_small_n() {
-    let dir = temp_dir("validate");
+    let dir = Scratch::new("sensitivity-validate");
     let params = "VAST.max_force,RECT.moment_arm_scale.hip,seat_tube_angle,cadence";
     let mut table = Vec::new();
     for criterion in ["ACT", "ENERGY", "TRACKING"] {
@@ -131,7 +122,7 @@ fn predictions_match_re_solves_at_small_n() {
 
 #[test]
 fn bad_input_is_refused_with_named_errors() {
-    let dir = temp_dir("refusals");
+    let dir = Scratch::new("sensitivity-refusals");
     // An unconverged solve (three iterations).
     let sol = solve(&dir, "ACT", "8", &["--max-iter", "3", "--no-sequence"]);
     let o = pedalopt([
@@ -266,7 +257,7 @@ fn bad_input_is_refused_with_named_errors() {
 /// refused before anything is written.
 #[test]
 fn predictions_for_another_model() {
-    let dir = temp_dir("predict");
+    let dir = Scratch::new("sensitivity-predict");
     let sol = solve(&dir, "ACT", "8", &[]);
     let refused = dir.join("refused");
     let o = pedalopt([

@@ -3,6 +3,8 @@
 //! revolutions and samples where the property does not need the full four) so the tests run
 //! in seconds.
 
+mod support;
+
 use pedalopt::annealing::AnnealSettings;
 use pedalopt::commands::anneal::{AnnealArgs, problem_identity};
 use pedalopt::criteria::CriterionConfig;
@@ -13,6 +15,7 @@ use pedalopt::shooting::{
 };
 use pedalopt::simulate::IntegratorSettings;
 use std::path::{Path, PathBuf};
+use support::scratch::Scratch;
 
 const MODEL: &str = "models/standard.toml";
 
@@ -37,13 +40,6 @@ fn scored(p: &ShootingProblem, x: &[f64]) -> RevolutionScore {
         Outcome::Scored(s) => s,
         Outcome::Failed { time, message } => panic!("simulation failed at {time}: {message}"),
     }
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pedalopt_shooting_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 #[test]
@@ -210,7 +206,7 @@ fn run_anneal(
 #[test]
 fn resume_equals_uninterrupted() {
     let p = problem(fast_config());
-    let dir = temp_dir("resume");
+    let dir = Scratch::new("shooting-resume");
     let full = run_anneal(&p, 8, None, &ProtocolOptions::default()).unwrap();
     let path = dir.join("ck.json");
     let interrupted = run_anneal(
@@ -285,7 +281,6 @@ fn resume_equals_uninterrupted() {
         .unwrap_err()
         .contains("different problem")
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn write_config(dir: &Path) -> PathBuf {
@@ -320,7 +315,7 @@ fn args(dir: &Path, out: &str, config: &Path, resume: Option<PathBuf>) -> Anneal
 /// the files are the ones `solve` writes plus the annealing ones.
 #[test]
 fn same_seed_same_files() {
-    let dir = temp_dir("files");
+    let dir = Scratch::new("shooting-files");
     let config = write_config(&dir);
     for out in ["a", "b"] {
         let code = pedalopt::commands::anneal::run(&args(&dir, out, &config, None)).unwrap();
@@ -378,7 +373,6 @@ fn same_seed_same_files() {
         std::fs::read(dir.join("a/anneal.json")).unwrap(),
         std::fs::read(dir.join("c/anneal.json")).unwrap()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The protocol refuses, by name, what it cannot run or resume (each refusal is the only
@@ -460,7 +454,7 @@ fn protocol_refusals_are_named() {
         msg(run(&settings, &ms, &moved, Some(done.clone())).unwrap_err())
             .starts_with("the checkpoint's initial guesses differ")
     );
-    let dir = temp_dir("refusals");
+    let dir = Scratch::new("shooting-refusals");
     let missing = dir.join("missing.json");
     assert!(
         msg(ProtocolCheckpoint::load(&missing).unwrap_err())
@@ -481,5 +475,4 @@ fn protocol_refusals_are_named() {
             old.display()
         )
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

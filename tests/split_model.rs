@@ -2,6 +2,8 @@
 //! finite differences), the plan of each split, volume equality, the fit as reported, the
 //! shipped variant models and the error for a model without the muscle.
 
+mod support;
+
 use pedalopt::finite_diff::{DerivativeStats, fd_reference};
 use pedalopt::model::{Model, MuscleParams};
 use pedalopt::muscle::contraction::{
@@ -11,6 +13,7 @@ use pedalopt::nlp::NlpProblem;
 use pedalopt::split::{self, PostureGrid, PostureSet, SplitError, SplitOptions, TorqueFitProblem};
 use std::path::PathBuf;
 use std::sync::OnceLock;
+use support::scratch::Scratch;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -536,8 +539,8 @@ fn missing_or_unsuitable_muscle_is_a_clear_error() {
         "{err}"
     );
     // Through the CLI: exit code 2 and the message on stderr, nothing written.
-    let out_path =
-        std::env::temp_dir().join(format!("pedalopt-split-test-{}.toml", std::process::id()));
+    let dir = Scratch::new("split-test");
+    let out_path = dir.join("out.toml");
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_pedalopt"))
         .current_dir(root())
         .args([

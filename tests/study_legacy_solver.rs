@@ -2,8 +2,11 @@
 //! measuring the speed-up side by side) reaches every solve, worker processes included, and
 //! the study records it; Study Two refuses the option by name.
 
+mod support;
+
 use std::path::Path;
 use std::process::Command;
+use support::scratch::Scratch;
 
 fn pedalopt(args: &[&str], out: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_pedalopt"))
@@ -35,8 +38,7 @@ fn summaries(dir: &Path) -> Vec<(String, serde_json::Value)> {
 
 #[test]
 fn legacy_solver_reaches_every_solve_and_is_recorded() {
-    let base = std::env::temp_dir().join(format!("pedalopt_study_legacy_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
+    let base = Scratch::absent("study-legacy");
     // N = 24: today's path solves a 12-interval mesh first (default_mesh_sequence(24) = [12]),
     // so the two settings differ in the mesh stages as well as in tolerance and ordering.
     let common = [
@@ -101,5 +103,4 @@ fn legacy_solver_reaches_every_solve_and_is_recorded() {
         String::from_utf8_lossy(&run.stderr)
     );
     assert!(!refused.exists());
-    let _ = std::fs::remove_dir_all(&base);
 }

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use support::cli::{pedalopt, stderr};
 use support::markdown::table;
+use support::scratch::Scratch;
 
 const EXAMPLE: &str = "examples/criteria/stress3_smooth.toml";
 const LABEL: &str = "STRESS3-SMOOTH";
@@ -112,9 +113,7 @@ fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 /// a built-in label, and `--only` without a stored study.
 #[test]
 fn bad_criterion_files_are_refused_before_any_work() {
-    let base = std::env::temp_dir().join(format!("pedalopt_s1_bad_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
-    std::fs::create_dir_all(&base).unwrap();
+    let base = Scratch::new("s1-bad");
     let out = base.join("study");
     let cases = [
         (
@@ -198,13 +197,11 @@ fn bad_criterion_files_are_refused_before_any_work() {
         stderr(&run)
     );
     assert!(!out.exists());
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 #[test]
 fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
-    let base = std::env::temp_dir().join(format!("pedalopt_s1_user_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
+    let base = Scratch::absent("s1-user");
     let out = base.join("study");
     let run = study(&["--criterion", EXAMPLE, "--starts", "3"], &out);
     assert!(run.status.success(), "{}", stderr(&run));
@@ -455,5 +452,4 @@ fn a_user_criterion_is_ranked_among_the_six_and_only_reuses_the_stored_ones() {
     for l in &expected {
         assert!(listed.contains(&l.as_str()), "{listed:?}");
     }
-    let _ = std::fs::remove_dir_all(&base);
 }

@@ -6,11 +6,11 @@
 mod support;
 
 use support::cli::pedalopt_ok;
+use support::scratch::Scratch;
 
 #[test]
 fn study_one_acceptance_column_follows_the_row() {
-    let out = std::env::temp_dir().join(format!("pedalopt_study_one_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = Scratch::absent("study-one");
     pedalopt_ok([
         "study",
         "one",
@@ -81,5 +81,4 @@ fn study_one_acceptance_column_follows_the_row() {
             "the report names {file}"
         );
     }
-    let _ = std::fs::remove_dir_all(&out);
 }

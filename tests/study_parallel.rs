@@ -2,8 +2,11 @@
 //! solutions and the same report as `--jobs 1` (every solve in the study's own process), apart
 //! from the measured times.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use support::scratch::Scratch;
 
 fn study(jobs: &str, out: &Path) {
     let _ = std::fs::remove_dir_all(out);
@@ -44,7 +47,7 @@ fn report_without_times(dir: &Path) -> Vec<String> {
 
 #[test]
 fn worker_processes_give_the_serial_study() {
-    let base = std::env::temp_dir().join(format!("pedalopt_study_jobs_{}", std::process::id()));
+    let base = Scratch::absent("study-jobs");
     let serial: PathBuf = base.join("serial");
     let parallel: PathBuf = base.join("parallel");
     study("1", &serial);
@@ -86,5 +89,4 @@ fn worker_processes_give_the_serial_study() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--jobs"));
     assert!(!base.join("bad").exists());
-    let _ = std::fs::remove_dir_all(&base);
 }

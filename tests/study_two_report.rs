@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use support::cli::pedalopt_ok;
 use support::markdown::table;
+use support::scratch::Scratch;
 
 fn read_csv(path: &Path) -> BTreeMap<String, Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
@@ -33,8 +34,7 @@ fn trapezoid(t: &[f64], y: &[f64]) -> f64 {
 
 #[test]
 fn energy_transfer_tables_figure_and_time_courses_agree() {
-    let out = std::env::temp_dir().join(format!("pedalopt_study_two_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = Scratch::absent("study-two");
     pedalopt_ok([
         "study",
         "two",
@@ -224,15 +224,13 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     other_criteria(&out, &report, &models);
     side_by_side(&out, &report, &models);
     agreement(&out);
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// `--compare-with`: a second study (two starts, ACT10 only) sets its verdicts beside the
 /// first study's, design by design; "same conclusion" follows from the two verdicts, and a
 /// directory that is not a finished study is refused before any solve.
 fn agreement(first: &Path) {
-    let second = first.with_extension("second");
-    let _ = std::fs::remove_dir_all(&second);
+    let second = Scratch::absent("study-two-second");
     pedalopt_ok([
         "study",
         "two",

@@ -8,13 +8,7 @@ mod support;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use support::cli::{pedalopt, pedalopt_ok, solve_standard, stderr};
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pedalopt-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use support::scratch::Scratch;
 
 /// A small plan: 2 cadences × (ACT10, TRACKING) × `starts` on an 8-interval mesh.
 fn write_plan(dir: &Path, starts: usize, cadences: &str) -> PathBuf {
@@ -79,7 +73,7 @@ fn job_ids(dir: &Path) -> Vec<String> {
 
 #[test]
 fn parallel_and_serial_sweeps_agree() {
-    let dir = scratch("parallel");
+    let dir = Scratch::new("sweep-parallel");
     let plan = write_plan(&dir, 2, "[70, 80]");
     let (a, b) = (dir.join("jobs2"), dir.join("jobs1"));
     let run = |jobs: &str, out: &Path| {
@@ -156,7 +150,7 @@ fn complete_jobs(dir: &Path) -> Vec<String> {
 
 #[test]
 fn a_killed_sweep_finishes_only_the_missing_jobs() {
-    let dir = scratch("killed");
+    let dir = Scratch::new("sweep-killed");
     let plan = write_plan(&dir, 3, "[65, 75, 85]");
     let out = dir.join("sweep");
     let mut child = {
@@ -266,7 +260,7 @@ fn a_killed_sweep_finishes_only_the_missing_jobs() {
 
 #[test]
 fn altered_jobs_are_redone_and_mismatches_refused() {
-    let dir = scratch("altered");
+    let dir = Scratch::new("sweep-altered");
     let plan = write_plan(&dir, 1, "[80]");
     let out = dir.join("sweep");
     let o = out.to_str().unwrap();

@@ -9,9 +9,10 @@
 
 mod support;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use support::cli::pedalopt_ok;
+use support::scratch::Scratch;
 
 fn slurm_up() -> Result<(), String> {
     let out = Command::new("sinfo")
@@ -57,10 +58,7 @@ fn slurm_and_local_sweeps_agree() {
         eprintln!("no Slurm here ({why}); start one with scripts/slurm-local.sh to run this test");
         return;
     }
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("pedalopt-sweep-slurm-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("sweep-slurm");
     let plan = dir.join("plan.toml");
     std::fs::write(
         &plan,

@@ -6,6 +6,7 @@ mod support;
 
 use std::path::Path;
 use support::cli::solve_standard;
+use support::scratch::Scratch;
 
 fn documented_patterns(doc: &str) -> Vec<String> {
     // The first cell of every table row: one or more `name` patterns.
@@ -44,8 +45,7 @@ fn expand(pattern: &str, muscles: &[String]) -> Vec<String> {
 #[test]
 fn columns_are_the_documented_ones_and_powers_balance() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = std::env::temp_dir().join(format!("pedalopt_timeseries_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = Scratch::absent("timeseries");
     solve_standard("ACT", 8, &out);
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
@@ -140,5 +140,4 @@ fn columns_are_the_documented_ones_and_powers_balance() {
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&out);
 }

@@ -446,9 +446,7 @@ mod tests {
             ]
         );
         // A base without designs: the error names the missing file and the command.
-        let dir =
-            std::env::temp_dir().join(format!("pedalopt_study_two_models_{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::test_scratch::Scratch::new("study-two-models");
         let base = dir.join("mine.toml");
         std::fs::copy(root.join("models/standard.toml"), &base).unwrap();
         let e = study_two_models(&base).unwrap_err();

@@ -281,13 +281,13 @@ mod tests {
     use super::*;
 
     fn parse(text: &str) -> Result<CriterionConfig, CriterionError> {
-        let dir = std::env::temp_dir().join(format!("pedalopt-criterion-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        // A directory per call: the tests calling this run in parallel threads.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = crate::test_scratch::Scratch::new(&format!("criterion-{call}"));
         let path = dir.join(format!("c{}.toml", text.len()));
         std::fs::write(&path, text).unwrap();
-        let r = CriterionConfig::load(&path);
-        std::fs::remove_file(&path).ok();
-        r
+        CriterionConfig::load(&path)
     }
 
     #[test]

@@ -524,8 +524,7 @@ mod tests {
     /// its new hash.
     #[test]
     fn provenance_records_the_loaded_model_not_the_file_now() {
-        let dir = std::env::temp_dir().join(format!("pedalopt-provenance-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::test_scratch::Scratch::new("provenance");
         let path = dir.join("model.toml");
         let standard =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/standard.toml");
@@ -549,7 +548,6 @@ mod tests {
         // Without a loaded hash the file is hashed as it is now.
         let p = Provenance::new(&path, None, None, serde_json::json!({})).unwrap();
         assert_eq!(p.model_hash, hash_file(&path).unwrap());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// Refusals that no command-line test reaches: an output file path that is a directory, a
@@ -557,8 +555,7 @@ mod tests {
     /// gone. Each names the option and the path.
     #[test]
     fn refusals_name_the_option_and_the_path() {
-        let dir = std::env::temp_dir().join(format!("pedalopt-result-dir-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::test_scratch::Scratch::new("result-dir");
         let e = check_output_file(&dir, true, "--report").unwrap_err();
         assert!(matches!(e, ResultDirError::OutputIsDirectory { .. }), "{e}");
         assert_eq!(
@@ -592,6 +589,5 @@ mod tests {
         let e = recorded_model(&file, None, gone.to_str().unwrap()).unwrap_err();
         assert!(matches!(e, ResultDirError::ModelMissing { .. }), "{e}");
         assert!(e.to_string().contains("gone.toml"), "{e}");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

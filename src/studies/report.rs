@@ -738,7 +738,7 @@ mod tests {
     /// these); a run with no result files names the file.
     #[test]
     fn worker_failures_are_named() {
-        let dir = std::env::temp_dir().join(format!("pedalopt_study_{}", std::process::id()));
+        let dir = crate::test_scratch::Scratch::absent("study-workers");
         let missing = Path::new("/nonexistent/pedalopt");
         let workers = |program: &Path| Workers {
             program: Some(program.to_path_buf()),

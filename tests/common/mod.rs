@@ -13,3 +13,8 @@ pub fn standard_system() -> System {
         .unwrap(),
     )
 }
+
+/// The scratch-directory guard of `support` (one file for both).
+#[allow(dead_code)]
+#[path = "../support/scratch.rs"]
+pub mod scratch;

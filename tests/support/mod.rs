@@ -2,7 +2,8 @@
 //! `benches/collocation.rs` (through `#[path]`): small optimal control problems with known
 //! answers, a column-coloured finite-difference Jacobian to compare the hand-derived one
 //! against (neither is part of the library: the solve path never uses finite differences),
-//! running the binary (`cli`) and reading a report's Markdown tables (`markdown`).
+//! running the binary (`cli`), reading a report's Markdown tables (`markdown`) and a scratch
+//! directory removed when the test passes (`scratch`).
 
 // Each test binary uses only part of this.
 #![allow(dead_code)]
@@ -10,4 +11,5 @@
 pub mod cli;
 pub mod fd_jacobian;
 pub mod markdown;
+pub mod scratch;
 pub mod test_problems;
