@@ -953,11 +953,11 @@ fn polish(
             for (a, &row) in asm.rows.iter().enumerate() {
                 next_lambda[row] += fraction * d[(asm.nf + a, 0)];
             }
-            if let Ok((next_grad_l, next_g, next_res)) = evaluate(t, &next_x, &next_lambda) {
-                if next_res < residual_after {
-                    accepted = Some((next_x, next_lambda, next_grad_l, next_g, next_res));
-                    break;
-                }
+            if let Ok((next_grad_l, next_g, next_res)) = evaluate(t, &next_x, &next_lambda)
+                && next_res < residual_after
+            {
+                accepted = Some((next_x, next_lambda, next_grad_l, next_g, next_res));
+                break;
             }
             fraction *= 0.5;
         }
