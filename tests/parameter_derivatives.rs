@@ -257,12 +257,10 @@ fn tracking_and_activation_nlp_parameter_derivatives_match_central_differences()
     check("ACT", &params);
 }
 
-/// The stress criterion, whose term depends on the tendon slack and optimal fibre lengths and
-/// (through the MTU length) on the moment-arm scales.
-#[test]
-fn stress_nlp_parameter_derivatives_match_central_differences() {
-    let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
-    let params: Vec<ModelParameter> = (0..model.muscles.len())
+/// Every muscle's L_s and L_opt, one F_max and the cadence, and every moment-arm scale: the
+/// parameters a tendon-force term (stress, force rate) depends on, and two it does not.
+fn lengths_and_scales(model: &Model) -> Vec<ModelParameter> {
+    (0..model.muscles.len())
         .flat_map(|m| {
             [
                 ModelParameter::TendonSlackLength(m),
@@ -271,11 +269,19 @@ fn stress_nlp_parameter_derivatives_match_central_differences() {
         })
         .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
         .chain(
-            ModelParameter::all(&model)
+            ModelParameter::all(model)
                 .into_iter()
                 .filter(|p| matches!(p, ModelParameter::MomentArmScale(..))),
         )
-        .collect();
+        .collect()
+}
+
+/// The stress criterion, whose term depends on the tendon slack and optimal fibre lengths and
+/// (through the MTU length) on the moment-arm scales.
+#[test]
+fn stress_nlp_parameter_derivatives_match_central_differences() {
+    let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
+    let params = lengths_and_scales(&model);
     check("STRESS", &params);
 }
 
@@ -285,20 +291,7 @@ fn stress_nlp_parameter_derivatives_match_central_differences() {
 #[test]
 fn force_rate_nlp_parameter_derivatives_match_central_differences() {
     let model = Model::load(&pedalopt::paths::crate_root().join("models/standard.toml")).unwrap();
-    let params: Vec<ModelParameter> = (0..model.muscles.len())
-        .flat_map(|m| {
-            [
-                ModelParameter::TendonSlackLength(m),
-                ModelParameter::OptimalLength(m),
-            ]
-        })
-        .chain([ModelParameter::MaxForce(2), ModelParameter::Cadence])
-        .chain(
-            ModelParameter::all(&model)
-                .into_iter()
-                .filter(|p| matches!(p, ModelParameter::MomentArmScale(..))),
-        )
-        .collect();
+    let params = lengths_and_scales(&model);
     assert_moment_arm_scales_included(&model, &params);
     check("FDOT", &params);
 }

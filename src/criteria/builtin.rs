@@ -394,11 +394,8 @@ impl Criterion for Stress {
                     (d_force, d_partials, Some(dpath))
                 }
                 _ => {
-                    let which = if matches!(param, ModelParameter::TendonSlackLength(_)) {
-                        crate::muscle::contraction::TendonLength::Slack
-                    } else {
-                        crate::muscle::contraction::TendonLength::OptimalFibre
-                    };
+                    let which = crate::muscle::contraction::TendonLength::of(param)
+                        .expect("a tendon slack or optimal fibre length");
                     let d = crate::muscle::contraction::tendon_parameter_derivatives(
                         mp,
                         which,
@@ -785,11 +782,8 @@ impl Criterion for ForceRate {
                     (fdot_q, d_q, Some(dpath))
                 }
                 _ => {
-                    let which = if matches!(param, ModelParameter::TendonSlackLength(_)) {
-                        crate::muscle::contraction::TendonLength::Slack
-                    } else {
-                        crate::muscle::contraction::TendonLength::OptimalFibre
-                    };
+                    let which = crate::muscle::contraction::TendonLength::of(param)
+                        .expect("a tendon slack or optimal fibre length");
                     let (fdot_q, d_q) =
                         crate::muscle::contraction::tendon_force_rate_parameter_derivatives(
                             mp,

@@ -608,6 +608,17 @@ pub enum TendonLength {
     OptimalFibre,
 }
 
+impl TendonLength {
+    /// The length a model parameter is, if it is one of the two.
+    pub fn of(p: crate::model::ModelParameter) -> Option<TendonLength> {
+        match p {
+            crate::model::ModelParameter::TendonSlackLength(_) => Some(TendonLength::Slack),
+            crate::model::ModelParameter::OptimalLength(_) => Some(TendonLength::OptimalFibre),
+            _ => None,
+        }
+    }
+}
+
 /// Derivatives with respect to a length parameter q (L_s or L_opt) of [`evaluate`]'s residual
 /// and tendon force and of their partial derivatives with respect to (l̃, L_MTU), at fixed
 /// (a, l̃, ṽ, L_MTU) — what the post-optimal sensitivities need (`crate::ocp` parameter
@@ -984,6 +995,16 @@ mod tests {
         stats.assert_ok("contractile force");
     }
 
+    /// A random (l̃, ṽ, L_MTU, L̇_MTU) for the force-rate tests: fibre 0.5–1.5 L_opt, velocity
+    /// −8 to 3 L_opt/s, an MTU length near the test muscle's, a lengthening rate ±0.5 m/s.
+    fn force_rate_point(st: &mut u64) -> [f64; 4] {
+        let l = 0.5 + 1.0 * lcg(st);
+        let v = -8.0 + 11.0 * lcg(st);
+        let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(st) - 0.3);
+        let ldot = -0.5 + lcg(st);
+        [l, v, lmtu, ldot]
+    }
+
     #[test]
     fn tendon_force_rate_hessian_matches_fd() {
         let mut st = 77u64;
@@ -991,11 +1012,8 @@ mod tests {
         for &pen in &[0.0, 0.3] {
             let m = test_muscle(pen);
             for _ in 0..1500 {
-                let l = 0.5 + 1.0 * lcg(&mut st);
-                let v = -8.0 + 11.0 * lcg(&mut st);
-                let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(&mut st) - 0.3);
-                let ldot = -0.5 + lcg(&mut st);
-                let y = [l, v, lmtu, ldot];
+                let y = force_rate_point(&mut st);
+                let [l, v, lmtu, ldot] = y;
                 let hr = tendon_force_rate_hessian(&m, l, v, lmtu, ldot);
                 for j in 0..4 {
                     let step = if j == 2 { 1e-7 } else { 1e-6 };
@@ -1026,11 +1044,8 @@ mod tests {
         for &pen in &[0.0, 0.3] {
             let m = test_muscle(pen);
             for _ in 0..500 {
-                let l = 0.5 + 1.0 * lcg(&mut st);
-                let v = -8.0 + 11.0 * lcg(&mut st);
-                let lmtu = 0.39 + 0.06 * l + 0.03 * (lcg(&mut st) - 0.3);
-                let ldot = -0.5 + lcg(&mut st);
-                let y = [l, v, lmtu, ldot];
+                let y = force_rate_point(&mut st);
+                let [l, v, lmtu, ldot] = y;
                 for q in [TendonLength::Slack, TendonLength::OptimalFibre] {
                     let (dq, dwq) =
                         tendon_force_rate_parameter_derivatives(&m, q, l, v, lmtu, ldot);

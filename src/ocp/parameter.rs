@@ -135,11 +135,7 @@ impl PedalingDae {
             }
             ModelParameter::TendonSlackLength(m) | ModelParameter::OptimalLength(m) => {
                 let mp = &model.muscles[m];
-                let which = if matches!(p, ModelParameter::TendonSlackLength(_)) {
-                    TendonLength::Slack
-                } else {
-                    TendonLength::OptimalFibre
-                };
+                let which = TendonLength::of(p).expect("a tendon slack or optimal fibre length");
                 for leg in Leg::BOTH {
                     let li = leg as usize;
                     let id = sys.muscle_id(leg, m);
