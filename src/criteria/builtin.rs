@@ -148,6 +148,18 @@ fn build_tracking(c: &BuildContext) -> Result<Box<dyn Criterion>, CriterionError
     Ok(Box::new(Tracking { channels }))
 }
 
+/// The muscle whose tendon force a parameter moves at fixed point variables (its L_s, L_opt
+/// or a moment-arm scale), for the terms written in the tendon force (stress, force rate);
+/// `None` for every other parameter, which such a term does not depend on.
+fn tendon_force_muscle(param: ModelParameter) -> Option<usize> {
+    match param {
+        ModelParameter::TendonSlackLength(m)
+        | ModelParameter::OptimalLength(m)
+        | ModelParameter::MomentArmScale(m, _) => Some(m),
+        _ => None,
+    }
+}
+
 /// ∂/∂(cadence) of an integrand carrying the factor 1/T = cadence/60 and nothing else that
 /// depends on the cadence: `g/c`, its gradient over c (the integrand is evaluated again).
 /// [`Criterion::parameter_derivative`] of a term written per revolution (a factor 1/T) that
@@ -356,11 +368,8 @@ impl Criterion for Stress {
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        let muscle = match param {
-            ModelParameter::TendonSlackLength(m)
-            | ModelParameter::OptimalLength(m)
-            | ModelParameter::MomentArmScale(m, _) => m,
-            _ => return independent(grad),
+        let Some(muscle) = tendon_force_muscle(param) else {
+            return independent(grad);
         };
         grad.iter_mut().for_each(|d| *d = 0.0);
         let n = p.system.n_muscles();
@@ -741,11 +750,8 @@ impl Criterion for ForceRate {
         param: ModelParameter,
         grad: &mut [f64],
     ) -> Option<f64> {
-        let muscle = match param {
-            ModelParameter::TendonSlackLength(m)
-            | ModelParameter::OptimalLength(m)
-            | ModelParameter::MomentArmScale(m, _) => m,
-            _ => return independent(grad),
+        let Some(muscle) = tendon_force_muscle(param) else {
+            return independent(grad);
         };
         grad.iter_mut().for_each(|d| *d = 0.0);
         let n = p.system.n_muscles();
