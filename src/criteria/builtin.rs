@@ -8,7 +8,7 @@
 use super::error::CriterionError;
 use super::registry::{BuildContext, TermKind};
 use super::{Criterion, LocalHessian, all_pairs};
-use crate::model::ModelParameter;
+use crate::model::{ModelParameter, PathValues};
 use crate::muscle::contraction::{
     contractile_force, tendon_force_hessian, tendon_force_rate, tendon_force_rate_hessian,
 };
@@ -597,6 +597,18 @@ impl Criterion for CrankSpeedDeviation {
     }
 }
 
+/// The MTU lengthening rate L̇ = −Σ_j r_j β̇_j of a path at joint rates `db` (FDOT).
+fn mtu_velocity(path: &PathValues, db: &[f64; 3]) -> f64 {
+    (0..3).map(|j| -path.moment_arm[j] * db[j]).sum()
+}
+
+/// ∂L̇/∂ψ_k = −Σ_j r_j′ β̇_j ∂β_j/∂ψ_k at joint rates `db` (FDOT).
+fn mtu_velocity_psi_derivative(path: &PathValues, db: &[f64; 3], k: usize) -> f64 {
+    (0..3)
+        .map(|j| -path.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][k])
+        .sum()
+}
+
 /// FDOT: `Σ_i (Ḟ_i / F_max,i)²` (Pandy et al. 1995; seed eq. 6.5), Ḟ the tendon force rate.
 pub struct ForceRate;
 
@@ -626,7 +638,7 @@ impl Criterion for ForceRate {
             let mp = &p.system.model.muscles[id % n];
             let path = &p.paths[leg][id % n];
             let db = p.dbeta[leg];
-            let ldot: f64 = (0..3).map(|j| -path.moment_arm[j] * db[j]).sum();
+            let ldot = mtu_velocity(path, &db);
             let (fdot, d) = tendon_force_rate(
                 mp,
                 p.fibre_length(id),
@@ -642,9 +654,7 @@ impl Criterion for ForceRate {
             c += 2;
             for kk in muscle_psi_dependencies(&mp.path) {
                 let dl = length_psi_derivative(path, kk);
-                let dldot: f64 = (0..3)
-                    .map(|j| -path.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
-                    .sum();
+                let dldot: f64 = mtu_velocity_psi_derivative(path, &db, kk);
                 grad[c] = k * (d[2] * dl + d[3] * dldot);
                 grad[c + 1] = k * d[3] * dl;
                 c += 2;
@@ -673,7 +683,7 @@ impl Criterion for ForceRate {
             let mp = &p.system.model.muscles[id % n];
             let path = &p.paths[leg][id % n];
             let db = p.dbeta[leg];
-            let ldot: f64 = (0..3).map(|j| -path.moment_arm[j] * db[j]).sum();
+            let ldot = mtu_velocity(path, &db);
             let (lf, vf) = (p.fibre_length(id), p.fibre_velocity(id));
             let (fdot, d) = tendon_force_rate(mp, lf, vf, path.length, ldot);
             let h4 = tendon_force_rate_hessian(mp, lf, vf, path.length, ldot);
@@ -683,9 +693,7 @@ impl Criterion for ForceRate {
             let mut jac: Vec<[f64; 4]> = vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
             for &kk in &deps {
                 let lk = length_psi_derivative(path, kk);
-                let ldk: f64 = (0..3)
-                    .map(|j| -path.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
-                    .sum();
+                let ldk: f64 = mtu_velocity_psi_derivative(path, &db, kk);
                 vars.push(psi_column(lay, leg, kk));
                 jac.push([0.0, 0.0, lk, ldk]);
                 vars.push(psi_column(lay, leg, kk) - lay.q + lay.v);
@@ -767,7 +775,7 @@ impl Criterion for ForceRate {
             }
             let path = &p.paths[leg][id % n];
             let db = p.dbeta[leg];
-            let ldot: f64 = (0..3).map(|j| -path.moment_arm[j] * db[j]).sum();
+            let ldot = mtu_velocity(path, &db);
             let (lf, vf) = (p.fibre_length(id), p.fibre_velocity(id));
             let (fdot, d) = tendon_force_rate(mp, lf, vf, path.length, ldot);
             // Ḟ_q, ∂Ḟ_w/∂q and the moment-arm scale's path derivative.
@@ -776,12 +784,7 @@ impl Criterion for ForceRate {
                     let (_, dpath) = param
                         .moment_arm_scale_path_derivative(&p.system.model, &p.beta[leg])
                         .expect("a moment-arm scale");
-                    let w_q = [
-                        0.0,
-                        0.0,
-                        dpath.length,
-                        (0..3).map(|j| -dpath.moment_arm[j] * db[j]).sum::<f64>(),
-                    ];
+                    let w_q = [0.0, 0.0, dpath.length, mtu_velocity(&dpath, &db)];
                     let h4 = tendon_force_rate_hessian(mp, lf, vf, path.length, ldot);
                     let fdot_q: f64 = (0..4).map(|k| d[k] * w_q[k]).sum();
                     let d_q = [0, 1, 2, 3].map(|r| (0..4).map(|k| h4[r][k] * w_q[k]).sum::<f64>());
@@ -815,15 +818,11 @@ impl Criterion for ForceRate {
             c += 2;
             for kk in deps {
                 let lk = length_psi_derivative(path, kk);
-                let ldk: f64 = (0..3)
-                    .map(|j| -path.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
-                    .sum();
+                let ldk: f64 = mtu_velocity_psi_derivative(path, &db, kk);
                 let (lk_q, ldk_q) = dpath.as_ref().map_or((0.0, 0.0), |dp| {
                     (
                         length_psi_derivative(dp, kk),
-                        (0..3)
-                            .map(|j| -dp.moment_arm_derivative[j] * db[j] * JOINT_MAP[j][kk])
-                            .sum(),
+                        mtu_velocity_psi_derivative(dp, &db, kk),
                     )
                 });
                 grad[c] = entry([0.0, 0.0, lk, ldk], [0.0, 0.0, lk_q, ldk_q]);
