@@ -718,6 +718,59 @@ fn validation_table(rows: &[ValidationRow]) -> String {
 }
 
 #[allow(clippy::too_many_arguments)] // the pieces of one report, each computed once in `run`
+/// Bound names `"<variable> at point <k> (<side> bound)"` grouped per variable and side with
+/// their points as ranges (`excitation[RECT_r] (lower bound) at 17 points: 13–29`), in order of
+/// first appearance; other names are listed as they are.
+fn group_by_point<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for name in names {
+        let parsed = name.split_once(" at point ").and_then(|(var, rest)| {
+            let (point, side) = rest.split_once(' ').unwrap_or((rest, ""));
+            point
+                .parse::<usize>()
+                .ok()
+                .map(|k| (format!("{var} {side}").trim().to_string(), Some(k)))
+        });
+        let (key, point) = parsed.unwrap_or((name.to_string(), None));
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1.extend(point),
+            None => groups.push((key, point.into_iter().collect())),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(key, mut points)| {
+            if points.is_empty() {
+                return key;
+            }
+            points.sort_unstable();
+            points.dedup();
+            let mut ranges: Vec<String> = Vec::new();
+            let mut start = points[0];
+            for w in 0..points.len() {
+                let end_of_run = w + 1 == points.len() || points[w + 1] != points[w] + 1;
+                if end_of_run {
+                    ranges.push(if start == points[w] {
+                        start.to_string()
+                    } else {
+                        format!("{start}–{}", points[w])
+                    });
+                    if w + 1 < points.len() {
+                        start = points[w + 1];
+                    }
+                }
+            }
+            let n = points.len();
+            format!(
+                "{key} at {n} point{}: {}",
+                if n == 1 { "" } else { "s" },
+                ranges.join(", ")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 fn markdown(
     loaded: &LoadedSolution,
     a: &Analysis,
@@ -770,12 +823,7 @@ fn markdown(
             s,
             "Weakly active bounds (slack and multiplier both below {:.0e}; the optimum may be differentiable one-sidedly only, see the validity column): {}\n",
             crate::sensitivity::DEGENERACY_LIMIT,
-            a.active
-                .degenerate
-                .iter()
-                .map(|d| d.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
+            group_by_point(a.active.degenerate.iter().map(|d| d.name.as_str()))
         );
     }
     for (i, (o, v)) in a.outcomes.iter().enumerate() {
@@ -959,5 +1007,26 @@ fn polish_text(p: &Result<crate::sensitivity::Polish, String>) -> String {
             p.largest_change
         ),
         Err(why) => format!("not polished ({why}): the derivatives are taken at Ipopt's iterate"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group_by_point;
+
+    #[test]
+    fn bound_names_group_into_point_ranges() {
+        let names = [
+            "excitation[RECT_r] at point 3 (lower bound)",
+            "excitation[RECT_r] at point 1 (lower bound)",
+            "excitation[GAST_l] at point 7 (lower bound)",
+            "excitation[RECT_r] at point 2 (lower bound)",
+            "excitation[RECT_r] at point 9 (lower bound)",
+            "mean power (upper bound)",
+        ];
+        assert_eq!(
+            group_by_point(names.into_iter()),
+            "excitation[RECT_r] (lower bound) at 4 points: 1–3, 9; excitation[GAST_l] (lower bound) at 1 point: 7; mean power (upper bound)"
+        );
     }
 }
