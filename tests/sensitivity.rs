@@ -71,7 +71,9 @@ fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
 /// The predicted derivatives of the objective, the metabolic power and the force
 /// effectiveness match re-solves at p (1 ± 0.1 %) within 5 % for two muscle parameters (an
 /// F_max and a biarticular muscle's moment-arm scale), a frame and a task parameter where the
-/// derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16.
+/// derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16 — both the active set's
+/// (chosen by `--method auto` there, the polish succeeding) and the barrier's, which agree
+/// with each other to 0.1 %.
 #[test]
 fn predictions_match_re_solves_at_small_n() {
     let dir = Scratch::new("sensitivity-validate");
@@ -109,9 +111,50 @@ fn predictions_match_re_solves_at_small_n() {
             after.is_some_and(|r| r <= pedalopt::sensitivity::POLISH_ROUNDOFF),
             "{criterion}: {polish}"
         );
+        // The barrier derivatives (module docs, step 2b) of the same iterate, against the
+        // same re-solves; and the active set's run compared itself with them.
+        let method = summary["kkt"]["method"].as_str().unwrap_or_default();
+        assert_eq!(method, "active-set", "{criterion}: polished, so chosen");
+        let cross = summary["kkt"]["cross_check"]["largest_relative_difference"].as_f64();
+        println!("{criterion} barrier vs active set {cross:?}");
+        let barrier = dir.join(format!("{criterion}-barrier"));
+        pedalopt_ok([
+            "sensitivity",
+            sol.to_str().unwrap(),
+            "--params",
+            params,
+            "--method",
+            "barrier",
+            "--quiet",
+            "--out",
+            barrier.to_str().unwrap(),
+        ]);
+        let barrier_csv = std::fs::read_to_string(barrier.join("sensitivities.csv")).unwrap();
         for row in validation(&out) {
-            table.push((criterion, row));
+            let (p, o, _, res, _, validity) = &row;
+            let d: f64 = barrier_csv
+                .lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .find(|f| f[0] == p && f[3] == o)
+                .map(|f| f[6].parse().unwrap())
+                .unwrap_or_else(|| panic!("{criterion}: {p} {o} not in the barrier's table"));
+            table.push((
+                format!("{criterion} (barrier)"),
+                (
+                    p.clone(),
+                    o.clone(),
+                    d,
+                    *res,
+                    (d - res).abs() / res.abs(),
+                    validity.clone(),
+                ),
+            ));
+            table.push((criterion.to_string(), row));
         }
+        assert!(
+            cross.is_some_and(|c| c <= 1e-3),
+            "{criterion}: the barrier's derivatives differ by {cross:?}"
+        );
     }
     let mut failures = Vec::new();
     let mut checked = 0;
@@ -129,7 +172,7 @@ fn predictions_match_re_solves_at_small_n() {
             }
         }
     }
-    assert!(checked >= 12, "only {checked} two-sided rows were checked");
+    assert!(checked >= 24, "only {checked} two-sided rows were checked");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

@@ -52,6 +52,12 @@ pub struct SensitivityArgs {
     /// Relative step of --validate.
     #[arg(long, default_value_t = 0.01)]
     pub step: f64,
+    /// Which KKT system gives the derivatives: `active-set` (the active set's exact KKT point,
+    /// Ipopt's iterate polished onto it), `barrier` (Ipopt's barrier problem at its final
+    /// iterate, as sIPOPT), or `auto`: the active set's where its polish and envelope check
+    /// pass, the barrier's otherwise, with the other's largest difference reported.
+    #[arg(long, default_value = "auto")]
+    pub method: String,
     /// Bars per outcome in elasticities.svg.
     #[arg(long, default_value_t = 15)]
     pub top: usize,
@@ -278,6 +284,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
     let loaded = load_solution(&args.solution, args.model.as_deref())?;
     let parameters = parse_parameters(&args.params, &loaded.model)?;
     let outcomes = parse_outcomes(&args.outcomes)?;
+    let method = crate::sensitivity::Method::parse(&args.method)?;
     let validate = if args.validate.is_empty() {
         Vec::new()
     } else {
@@ -336,7 +343,8 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             all.push(*p);
         }
     }
-    let analysis = analyse(&mut t, &loaded.x, mult, &all, &outcomes).map_err(|e| e.to_string())?;
+    let analysis =
+        analyse(&mut t, &loaded.x, mult, &all, &outcomes, method).map_err(|e| e.to_string())?;
     let analysis_seconds = started.elapsed().as_secs_f64();
     if let Some(p) = analysis
         .parameters
@@ -374,7 +382,10 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
     );
     let polish_note = polish_text(&analysis.polish);
     if !args.quiet {
-        eprintln!("{polish_note}");
+        eprintln!("{}", method_text(&analysis));
+        if analysis.method == crate::sensitivity::Method::ActiveSet {
+            eprintln!("{polish_note}");
+        }
     }
     if !args.quiet || !consistent {
         eprintln!(
@@ -440,6 +451,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             let resolved = central;
             let disagree = (forward - backward).abs()
                 > ONE_SIDED_DISAGREEMENT * forward.abs().max(backward.abs());
+            let predicted = s.derivatives[i];
             let note = if disagree {
                 format!(
                     "forward {forward:.3e} and backward {backward:.3e} differences disagree: not smooth here or a re-solve reached another local optimum"
@@ -447,7 +459,6 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             } else {
                 String::new()
             };
-            let predicted = s.derivatives[i];
             validation.push(ValidationRow {
                 parameter: s.name.clone(),
                 outcome: o.name().to_string(),
@@ -555,6 +566,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "scheme": loaded.settings.scheme.name(),
             "intervals": loaded.settings.intervals,
             "validate_step": args.step,
+            "method": method.name(),
         }),
     )
     .map_err(|e| e.to_string())?;
@@ -565,6 +577,14 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "order": analysis.kkt_order,
             "nonzeros": analysis.kkt_nonzeros,
             "stationarity_residual": analysis.stationarity_residual,
+            "method": analysis.method.name(),
+            "cross_check": analysis.cross_check.as_ref().map(|c| match &c.outcome {
+                Ok((d, p, o)) => serde_json::json!({
+                    "method": c.method.name(), "largest_relative_difference": d,
+                    "parameter": p, "outcome": o,
+                }),
+                Err(why) => serde_json::json!({ "method": c.method.name(), "failed": why }),
+            }),
             "polish": match &analysis.polish {
                 Ok(p) => serde_json::json!({
                     "residual_before": p.residual_before, "residual_after": p.residual_after,
@@ -717,7 +737,6 @@ fn validation_table(rows: &[ValidationRow]) -> String {
     s
 }
 
-#[allow(clippy::too_many_arguments)] // the pieces of one report, each computed once in `run`
 /// Bound names `"<variable> at point <k> (<side> bound)"` grouped per variable and side with
 /// their points as ranges (`excitation[RECT_r] (lower bound) at 17 points: 13–29`), in order of
 /// first appearance; other names are listed as they are.
@@ -771,6 +790,7 @@ fn group_by_point<'a>(names: impl Iterator<Item = &'a str>) -> String {
         .join("; ")
 }
 
+#[allow(clippy::too_many_arguments)] // the pieces of one report, each computed once in `run`
 fn markdown(
     loaded: &LoadedSolution,
     a: &Analysis,
@@ -811,7 +831,10 @@ fn markdown(
         seconds,
         a.factorisation_seconds
     );
-    let _ = writeln!(s, "{}.\n", capitalise(&polish_text(&a.polish)));
+    let _ = writeln!(s, "{}.\n", capitalise(&method_text(a)));
+    if a.method == crate::sensitivity::Method::ActiveSet {
+        let _ = writeln!(s, "{}.\n", capitalise(&polish_text(&a.polish)));
+    }
     let _ = writeln!(s, "{}.\n", capitalise(consistency_note));
     if a.active.degenerate.is_empty() {
         let _ = writeln!(
@@ -990,6 +1013,38 @@ fn print_top(a: &Analysis, reported: &[usize], n: usize) {
             );
         }
     }
+}
+
+/// One sentence on which KKT system gave the derivatives and how the other compares
+/// (module docs of `pedalopt::sensitivity`, steps 2 and 2b).
+fn method_text(a: &Analysis) -> String {
+    use crate::sensitivity::Method;
+    let what = match a.method {
+        Method::Barrier => {
+            "derivatives of Ipopt's barrier problem at its final iterate (every bound with its barrier term, no active set)"
+        }
+        _ => "derivatives at the active set's KKT point",
+    };
+    let check = match &a.cross_check {
+        None => String::new(),
+        Some(c) => match &c.outcome {
+            Ok((_, p, _)) if p.is_empty() => format!(
+                "; the {} method's derivatives: no pair with an elasticity above 1e-6 to compare",
+                c.method.name()
+            ),
+            Ok((d, p, o)) => format!(
+                "; the {} method's derivatives differ from these by at most {:.2} % ({p}, {o})",
+                c.method.name(),
+                100.0 * d
+            ),
+            Err(why) => format!("; the {} method failed: {why}", c.method.name()),
+        },
+    };
+    let why = match a.cross_check.as_ref().and_then(|c| c.passed_over.as_ref()) {
+        Some(reason) => format!(", chosen over the active set's because {reason}"),
+        None => String::new(),
+    };
+    format!("{what}{why}{check}")
 }
 
 /// One sentence on the polish of Ipopt's iterate (module docs of `pedalopt::sensitivity`,

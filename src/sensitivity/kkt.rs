@@ -29,7 +29,14 @@ use faer::{Conj, Mat, Par, Side};
 pub const REGULARISATIONS: [f64; 3] = [1e-7, 1e-6, 1e-5];
 
 /// Most iterative-refinement steps of a solve.
-pub const MAX_REFINEMENTS: usize = 10;
+pub const MAX_REFINEMENTS: usize = 30;
+
+/// Relative residual to which a solve is refined while each step still reduces it (the
+/// caller's limit only decides whether the factorisation is replaced). A residual just under
+/// the limit is not enough where K is ill-conditioned: on the TRACKING N = 50 barrier KKT
+/// (2026-12-24) refinement stopped at 7.9e-9 and 7.8e-9 for two parameter batches whose
+/// common column dJ*/dp then differed by 0.1 %.
+pub const REFINEMENT_TARGET: f64 = 1e-15;
 
 /// Which factorisation serves the solves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,7 +204,7 @@ impl Kkt {
     /// of [`REGULARISATIONS`], then with LU.
     pub fn solve(&mut self, b: &Mat<f64>, limit: f64) -> Result<(Mat<f64>, f64), String> {
         loop {
-            let (x, res) = self.refined(b, limit);
+            let (x, res) = self.refined(b);
             if res <= limit || self.lu.is_some() {
                 return Ok((x, res));
             }
@@ -211,12 +218,12 @@ impl Kkt {
         }
     }
 
-    fn refined(&self, b: &Mat<f64>, limit: f64) -> (Mat<f64>, f64) {
+    fn refined(&self, b: &Mat<f64>) -> (Mat<f64>, f64) {
         let mut x = self.raw_solve(b);
         let mut r = b - &self.full * &x;
         let mut res = relative_residual(b, &r);
         for _ in 0..MAX_REFINEMENTS {
-            if res <= limit {
+            if res <= REFINEMENT_TARGET {
                 break;
             }
             let next = &x + self.raw_solve(&r);

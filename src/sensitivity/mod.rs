@@ -41,6 +41,24 @@
 //!    degenerate (TRACKING N = 50 with 558 weakly active bounds, the Park model's ACT10 N = 50
 //!    with 80: the active sets that hold them make K singular, the one that releases them
 //!    leaves near-flat directions in which the step is large) and from `--tol 1e-8` iterates.
+//!    2b. *Barrier derivatives* ([`Method::Barrier`]). Ipopt's final iterate solves its
+//!    barrier problem at the final μ, and the derivative of that solution with respect to p
+//!    (as sIPOPT computes it: Pirnay, López-Negrete & Biegler 2012, *Math. Prog. Comp.* 4:
+//!    307–331) needs no active set: every variable is free in K with the barrier curvature
+//!    `Σ_j = z_L/(x − x_L) + z_U/(x_U − x)` on H's diagonal, every inequality row with a
+//!    multiplier is a row of K with `−1/Σ_s` on the diagonal (`Σ_s` its slack's curvature,
+//!    [`BarrierTerms`]), and steps 3–5 follow unchanged (step 5 with every weakly active
+//!    bound free: one whose slack moves marks the derivative [`Validity::Smoothed`], the exact
+//!    optimum may have a kink there that the barrier rounds). Where the active set is
+//!    clear-cut it equals the active set's derivative up to O(μ/slack); where the optimum is
+//!    degenerate it is what re-solves at the solve's tolerance give. Measured 2026-12-24 at
+//!    N = 50, `--tol 1e-11`: ACT10, ENERGY and FDOT within 0.01 % of the polished active
+//!    set's (largest over 5–7 parameters × 4 outcomes); TRACKING, whose polish fails (558
+//!    weakly active bounds), cadence → metabolic power 1.998 W/rpm against 1.998 from
+//!    re-solves at ±0.01 % and 2.358 from the active set at Ipopt's iterate. [`Method::Auto`]
+//!    (the command's default) takes the active set's derivatives where the polish reached
+//!    its KKT point and the envelope check passes, the barrier's otherwise, and reports the
+//!    other's largest difference ([`CrossCheck`]).
 //! 3. *Per parameter* p, the implicit function theorem on `r = (∇_F L, g_A − b_A) = 0`:
 //!    `K (dx_F, dλ_A) = −r_p`, `r_p = (∂∇_F f/∂p + (∂J_F/∂p)ᵀ λ, ∂g_A/∂p − ∂b_A/∂p)`, with the
 //!    NLP's parameter derivatives from [`Transcription::parameter_derivatives`]; each outcome's
@@ -168,6 +186,48 @@ pub struct ActiveSet {
     pub degenerate: Vec<Degenerate>,
     /// How the weakly active bounds entered K.
     pub policy: WeakPolicy,
+    /// Ipopt's barrier terms where K is the barrier problem's ([`Method::Barrier`]).
+    pub barrier: Option<BarrierTerms>,
+}
+
+/// The primal-dual barrier terms of Ipopt's final iterate (module docs, step 2b): per
+/// variable `Σ_j = z_L/(x − x_L) + z_U/(x_U − x)`, per inequality row `−1/Σ_s` with
+/// `Σ_s = v_L/(g − g_L) + v_U/(g_U − g)`, the slack's (0 for equality rows).
+#[derive(Debug, Clone)]
+pub struct BarrierTerms {
+    pub variables: Vec<f64>,
+    pub rows: Vec<f64>,
+}
+
+/// Which KKT system the derivatives come from (module docs, steps 2 and 2b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The active set's exact KKT point (polished, step 2a) where its checks pass, else the
+    /// barrier derivatives; the other method's largest difference is reported.
+    Auto,
+    ActiveSet,
+    Barrier,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Auto => "auto",
+            Method::ActiveSet => "active-set",
+            Method::Barrier => "barrier",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Method, String> {
+        match s {
+            "auto" => Ok(Method::Auto),
+            "active-set" => Ok(Method::ActiveSet),
+            "barrier" => Ok(Method::Barrier),
+            other => Err(format!(
+                "--method {other}: expected auto, active-set or barrier"
+            )),
+        }
+    }
 }
 
 impl ActiveSet {
@@ -189,6 +249,10 @@ pub enum Validity {
     /// kink in p (how large depends on those bounds' multipliers, which are small; re-solve
     /// with `--validate` to see).
     Neither,
+    /// Barrier derivatives ([`Method::Barrier`]) along which weakly active bounds move: the
+    /// exact optimum may have a kink in p there, which the barrier smooths over a width of
+    /// the order of the bounds' slacks.
+    Smoothed,
 }
 
 impl Validity {
@@ -198,6 +262,7 @@ impl Validity {
             Validity::IncreaseOnly => "one-sided: valid for p increasing",
             Validity::DecreaseOnly => "one-sided: valid for p decreasing",
             Validity::Neither => "kink: weakly active bounds move either way",
+            Validity::Smoothed => "barrier: weakly active bounds move (a kink would be smoothed)",
         }
     }
 }
@@ -242,6 +307,10 @@ pub struct Analysis {
     /// results.
     pub factorisation_seconds: f64,
     pub solve_seconds: f64,
+    /// Which KKT system these derivatives come from (never [`Method::Auto`]).
+    pub method: Method,
+    /// With [`Method::Auto`]: the other method's derivatives compared with these.
+    pub cross_check: Option<CrossCheck>,
 }
 
 impl Analysis {
@@ -358,6 +427,7 @@ pub fn active_set(
         rows,
         degenerate,
         policy: WeakPolicy::Ratio,
+        barrier: None,
     })
 }
 
@@ -516,6 +586,7 @@ pub fn analyse(
     mult: MultiplierSlices,
     parameters: &[ModelParameter],
     outcomes: &[Outcome],
+    method: Method,
 ) -> Result<Analysis, SensitivityError> {
     let started = std::time::Instant::now();
     let (n, m) = (t.n_x(), t.n_g());
@@ -548,7 +619,33 @@ pub fn analyse(
         });
     }
     let active = active_set(t, x, mult)?;
-    let first = polished_analysis(
+    let barrier = match method {
+        Method::ActiveSet => None,
+        Method::Auto | Method::Barrier => {
+            let evaluated = match at_iterate.take() {
+                Some(e) => e,
+                None => AtOptimum::evaluate(t, x, mult, parameters, outcomes)?,
+            };
+            let set = barrier_set(t, x, mult, &active)?;
+            let result = analyse_with(
+                t,
+                mult,
+                parameters,
+                outcomes,
+                &evaluated,
+                set,
+                residual,
+                Err("barrier derivatives are those of Ipopt's iterate".into()),
+                started,
+            );
+            at_iterate = Some(evaluated);
+            Some(result)
+        }
+    };
+    if method == Method::Barrier {
+        return barrier.expect("computed above");
+    }
+    let by_active_set = active_set_analysis(
         t,
         x,
         mult,
@@ -556,6 +653,108 @@ pub fn analyse(
         outcomes,
         &curvature,
         &mut at_iterate,
+        &active,
+        residual,
+        started,
+    );
+    let Some(barrier) = barrier else {
+        return by_active_set;
+    };
+    // Auto: the active set's exact KKT point where it was reached and its envelope check
+    // passes, the barrier derivatives otherwise; each compared with the other.
+    let trusted = |r: &Result<Analysis, SensitivityError>| matches!(r, Ok(a) if a.polish.is_ok() && a.consistency() <= CONSISTENCY_LIMIT);
+    let (mut chosen, other) = if trusted(&by_active_set) || barrier.is_err() {
+        (by_active_set, barrier)
+    } else {
+        (barrier, by_active_set)
+    };
+    if let Ok(a) = &mut chosen {
+        let mut check = match &other {
+            Ok(b) => CrossCheck::compare(a, b),
+            Err(e) => CrossCheck {
+                method: if a.method == Method::Barrier {
+                    Method::ActiveSet
+                } else {
+                    Method::Barrier
+                },
+                outcome: Err(e.to_string()),
+                passed_over: None,
+            },
+        };
+        if a.method == Method::Barrier
+            && let Ok(b) = &other
+        {
+            check.passed_over = Some(match &b.polish {
+                Err(why) => format!("its polish failed ({why})"),
+                Ok(_) => format!(
+                    "its envelope check differs by {:.1e} (limit {CONSISTENCY_LIMIT:.0e})",
+                    b.consistency()
+                ),
+            });
+        }
+        a.cross_check = Some(check);
+    }
+    chosen
+}
+
+/// The derivatives of the other method ([`Method::Auto`]): the largest relative difference
+/// over the (parameter, outcome) pairs whose elasticity exceeds 1e-6 in either, and where.
+#[derive(Debug, Clone)]
+pub struct CrossCheck {
+    pub method: Method,
+    /// (largest relative difference, parameter, outcome), or why the other method failed.
+    pub outcome: Result<(f64, String, &'static str), String>,
+    /// Why the active set's derivatives were passed over for the barrier's.
+    pub passed_over: Option<String>,
+}
+
+impl CrossCheck {
+    fn compare(a: &Analysis, b: &Analysis) -> CrossCheck {
+        let mut worst = (0.0f64, String::new(), "");
+        for (k, (pa, pb)) in a.parameters.iter().zip(&b.parameters).enumerate() {
+            for (i, (o, _)) in a.outcomes.iter().enumerate() {
+                let (da, db) = (pa.derivatives[i], pb.derivatives[i]);
+                let negligible = a.elasticity(k, i).abs().max(b.elasticity(k, i).abs()) <= 1e-6;
+                if negligible {
+                    continue;
+                }
+                let rel = (da - db).abs() / da.abs().max(db.abs());
+                if rel > worst.0 || rel.is_nan() {
+                    worst = (rel, pa.name.clone(), o.name());
+                }
+            }
+        }
+        CrossCheck {
+            method: b.method,
+            outcome: Ok(worst),
+            passed_over: None,
+        }
+    }
+}
+
+/// The active-set analysis (steps 1–5): the ratio rule first, then every weakly active bound
+/// held or every one released where the ratio rule's result is not consistent.
+#[allow(clippy::too_many_arguments)]
+fn active_set_analysis(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    parameters: &[ModelParameter],
+    outcomes: &[Outcome],
+    curvature: &Curvature,
+    at_iterate: &mut Option<AtOptimum>,
+    active: &ActiveSet,
+    residual: f64,
+    started: std::time::Instant,
+) -> Result<Analysis, SensitivityError> {
+    let first = polished_analysis(
+        t,
+        x,
+        mult,
+        parameters,
+        outcomes,
+        curvature,
+        at_iterate,
         active.clone(),
         residual,
         started,
@@ -576,9 +775,9 @@ pub fn analyse(
             mult,
             parameters,
             outcomes,
-            &curvature,
-            &mut at_iterate,
-            with_weak_policy(&active, policy),
+            curvature,
+            at_iterate,
+            with_weak_policy(active, policy),
             residual,
             started,
         );
@@ -597,6 +796,80 @@ pub fn analyse(
     best
 }
 
+/// Every variable free with Ipopt's barrier term, every inequality row with a multiplier in
+/// K with its slack's (module docs, step 2b); the weakly active bounds are kept, as free,
+/// for the validity of step 5.
+fn barrier_set(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    active: &ActiveSet,
+) -> Result<ActiveSet, SensitivityError> {
+    let (n, m) = (t.n_x(), t.n_g());
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    let mut g = vec![0.0; m];
+    if !t.constraints(x, true, &mut g) {
+        return Err(SensitivityError::Evaluation(
+            "the constraints are not finite at the solution".into(),
+        ));
+    }
+    let mut out = with_weak_policy(active, WeakPolicy::ReleaseAll);
+    out.policy = WeakPolicy::Barrier;
+    // Ipopt keeps every iterate strictly inside its bounds; a slack of zero would be a
+    // multiplier without a barrier term.
+    let term = |z: f64, slack: f64| {
+        if z > 0.0 {
+            z / slack.max(f64::MIN_POSITIVE)
+        } else {
+            0.0
+        }
+    };
+    let mut vars = vec![0.0; n];
+    for j in 0..n {
+        if out.variables[j] == Activity::Fixed {
+            continue;
+        }
+        out.variables[j] = Activity::Inactive;
+        if xl[j].is_finite() {
+            vars[j] += term(mult.x_lower[j], x[j] - xl[j]);
+        }
+        if xu[j].is_finite() {
+            vars[j] += term(mult.x_upper[j], xu[j] - x[j]);
+        }
+    }
+    let mut rows = vec![0.0; m];
+    for r in 0..m {
+        if out.rows[r] == Activity::Fixed {
+            continue;
+        }
+        // λ = v_U − v_L (Ipopt's sign convention, as in `active_set`).
+        let (vl, vu) = ((-mult.g[r]).max(0.0), mult.g[r].max(0.0));
+        let mut sigma = 0.0;
+        if gl[r].is_finite() {
+            sigma += term(vl, g[r] - gl[r]);
+        }
+        if gu[r].is_finite() {
+            sigma += term(vu, gu[r] - g[r]);
+        }
+        if sigma > 0.0 {
+            out.rows[r] = if vu > vl {
+                Activity::Upper
+            } else {
+                Activity::Lower
+            };
+            rows[r] = -1.0 / sigma;
+        } else {
+            out.rows[r] = Activity::Inactive;
+        }
+    }
+    out.barrier = Some(BarrierTerms {
+        variables: vars,
+        rows,
+    });
+    Ok(out)
+}
+
 /// How the weakly active bounds enter K.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WeakPolicy {
@@ -604,6 +877,8 @@ pub enum WeakPolicy {
     Ratio,
     HoldAll,
     ReleaseAll,
+    /// No active set: every variable free with its barrier term ([`Method::Barrier`]).
+    Barrier,
 }
 
 impl WeakPolicy {
@@ -612,6 +887,7 @@ impl WeakPolicy {
             WeakPolicy::Ratio => "held where the multiplier exceeds the slack",
             WeakPolicy::HoldAll => "all held active",
             WeakPolicy::ReleaseAll => "all released",
+            WeakPolicy::Barrier => "no active set: barrier terms",
         }
     }
 }
@@ -724,6 +1000,18 @@ impl Assembled {
             if a != usize::MAX && k != usize::MAX {
                 triplets.push((a, k, v));
                 triplets.push((k, a, v));
+            }
+        }
+        if let Some(b) = &active.barrier {
+            for (kk, &j) in free.iter().enumerate() {
+                if b.variables[j] != 0.0 {
+                    triplets.push((kk, kk, b.variables[j]));
+                }
+            }
+            for (a, &r) in rows.iter().enumerate() {
+                if b.rows[r] != 0.0 {
+                    triplets.push((nf + a, nf + a, b.rows[r]));
+                }
             }
         }
         // Symmetric scaling K̃ = D K D with the NLP's scales (variables by s_j, multipliers by the
@@ -1161,6 +1449,7 @@ fn analyse_with(
     started: std::time::Instant,
 ) -> Result<Analysis, SensitivityError> {
     let n = t.n_x();
+    let barrier = active.policy == WeakPolicy::Barrier;
     let AtOptimum {
         jac,
         hs,
@@ -1368,6 +1657,8 @@ fn analyse_with(
                 }
             }
             let v = match (plus, minus) {
+                _ if barrier && limited.is_empty() => Validity::Both,
+                _ if barrier => Validity::Smoothed,
                 (true, true) => Validity::Both,
                 (true, false) => Validity::IncreaseOnly,
                 (false, true) => Validity::DecreaseOnly,
@@ -1400,5 +1691,11 @@ fn analyse_with(
         solve_residual,
         factorisation_seconds,
         solve_seconds: solve_started.elapsed().as_secs_f64(),
+        method: if barrier {
+            Method::Barrier
+        } else {
+            Method::ActiveSet
+        },
+        cross_check: None,
     })
 }

@@ -64,6 +64,10 @@ pub fn predict(analysis: &Analysis, this: &Model, other: &Model) -> Prediction {
             Validity::Both => "two-sided",
             Validity::IncreaseOnly if dp > 0.0 => "valid for this increase",
             Validity::DecreaseOnly if dp < 0.0 => "valid for this decrease",
+            Validity::Smoothed => {
+                one_sided = true;
+                "weakly active bounds move (a kink would be smoothed)"
+            }
             _ => {
                 one_sided = true;
                 "one-sided the other way (kink possible)"
@@ -269,6 +273,7 @@ mod tests {
                 rows: Vec::new(),
                 degenerate: Vec::new(),
                 policy: WeakPolicy::Ratio,
+                barrier: None,
             },
             pinned_rows: 0,
             kkt_order: 0,
@@ -280,6 +285,8 @@ mod tests {
             solve_residual: 0.0,
             factorisation_seconds: 0.0,
             solve_seconds: 0.0,
+            method: super::super::Method::ActiveSet,
+            cross_check: None,
         }
     }
 
