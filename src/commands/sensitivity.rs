@@ -452,13 +452,26 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             let disagree = (forward - backward).abs()
                 > ONE_SIDED_DISAGREEMENT * forward.abs().max(backward.abs());
             let predicted = s.derivatives[i];
-            let note = if disagree {
-                format!(
+            let mut notes = Vec::new();
+            if disagree {
+                notes.push(format!(
                     "forward {forward:.3e} and backward {backward:.3e} differences disagree: not smooth here or a re-solve reached another local optimum"
-                )
-            } else {
-                String::new()
-            };
+                ));
+            }
+            if let Some(r) = &s.radius
+                && r.smallest() < args.step
+            {
+                let (side, (at, bound)) = if r.decrease.0 <= r.increase.0 {
+                    ("−", &r.decrease)
+                } else {
+                    ("+", &r.increase)
+                };
+                notes.push(format!(
+                    "the step crosses an active-set change (first at {side}{:.3} %: {bound})",
+                    100.0 * at
+                ));
+            }
+            let note = notes.join("; ");
             validation.push(ValidationRow {
                 parameter: s.name.clone(),
                 outcome: o.name().to_string(),
@@ -691,14 +704,14 @@ fn ranked(a: &Analysis, reported: &[usize], i: usize) -> Vec<usize> {
 
 fn csv(a: &Analysis, reported: &[usize]) -> String {
     let mut s = String::from(
-        "parameter,unit,value,outcome,outcome_unit,outcome_value,derivative,elasticity,validity,limited_by\n",
+        "parameter,unit,value,outcome,outcome_unit,outcome_value,derivative,elasticity,validity,radius_decrease,radius_increase,limited_by\n",
     );
     for &k in reported {
         let p = &a.parameters[k];
         for (i, (o, v)) in a.outcomes.iter().enumerate() {
             let _ = writeln!(
                 s,
-                "{},{},{:e},{},{},{:e},{:e},{:e},{},\"{}\"",
+                "{},{},{:e},{},{},{:e},{:e},{:e},{},{},{},\"{}\"",
                 p.name,
                 p.unit,
                 p.value,
@@ -708,6 +721,12 @@ fn csv(a: &Analysis, reported: &[usize]) -> String {
                 p.derivatives[i],
                 a.elasticity(k, i),
                 p.validity.name(),
+                p.radius
+                    .as_ref()
+                    .map_or(String::new(), |r| format!("{:e}", r.decrease.0)),
+                p.radius
+                    .as_ref()
+                    .map_or(String::new(), |r| format!("{:e}", r.increase.0)),
                 p.limited_by.join("; ")
             );
         }
@@ -851,15 +870,22 @@ fn markdown(
     }
     for (i, (o, v)) in a.outcomes.iter().enumerate() {
         let _ = writeln!(s, "## {} = {:.6} {}\n", o.name(), v, o.unit());
+        let with_radius = a.parameters.iter().any(|p| p.radius.is_some());
         let _ = writeln!(
             s,
-            "| rank | parameter | value | dm/dp | elasticity | validity |\n|---|---|---|---|---|---|"
+            "| rank | parameter | value | dm/dp | elasticity | validity |{}\n|---|---|---|---|---|---|{}",
+            if with_radius {
+                " first-order active-set radius Δp/p |"
+            } else {
+                ""
+            },
+            if with_radius { "---|" } else { "" }
         );
         for (rank, k) in ranked(a, reported, i).into_iter().enumerate() {
             let p = &a.parameters[k];
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.6} {} | {:.4e} {}/{} | {:.4} | {} |",
+                "| {} | {} | {:.6} {} | {:.4e} {}/{} | {:.4} | {} |{}",
                 rank + 1,
                 p.name,
                 p.value,
@@ -868,7 +894,12 @@ fn markdown(
                 o.unit(),
                 p.unit,
                 a.elasticity(k, i),
-                p.validity.name()
+                p.validity.name(),
+                match &p.radius {
+                    Some(r) => format!(" {} |", radius_text(r)),
+                    None if with_radius => " |".to_string(),
+                    None => String::new(),
+                }
             );
         }
         s.push('\n');
@@ -997,11 +1028,17 @@ fn print_top(a: &Analysis, reported: &[usize], n: usize) {
         println!("{} = {:.6} {}: largest elasticities", o.name(), v, o.unit());
         for k in ranked(a, reported, i).into_iter().take(n) {
             let p = &a.parameters[k];
-            let note = if p.validity == Validity::Both {
+            let mut note = if p.validity == Validity::Both {
                 String::new()
             } else {
                 format!("  ({})", p.validity.name())
             };
+            if let Some(r) = &p.radius {
+                note.push_str(&format!(
+                    "  [first-order active-set radius {}]",
+                    radius_text(r)
+                ));
+            }
             println!(
                 "  {:<28} {:>+10.4}   dm/dp = {:+.4e} {}/{}{}",
                 p.name,
@@ -1013,6 +1050,18 @@ fn print_top(a: &Analysis, reported: &[usize], n: usize) {
             );
         }
     }
+}
+
+/// `−a % / +b %`: the relative change of p each way before a bound changes activity.
+fn radius_text(r: &crate::sensitivity::Radius) -> String {
+    let pct = |v: f64| {
+        if v.is_finite() {
+            format!("{:.3} %", 100.0 * v)
+        } else {
+            "∞".to_string()
+        }
+    };
+    format!("−{} / +{}", pct(r.decrease.0), pct(r.increase.0))
 }
 
 /// One sentence on which KKT system gave the derivatives and how the other compares

@@ -74,6 +74,14 @@
 //!    it is held active, the slack if it is free) must not decrease; its rate from step 3 says
 //!    for which sign of dp the derivative holds ([`Validity`]). With a strict active set the
 //!    derivative is two-sided.
+//!    5b. *Radius* ([`Radius`], barrier derivatives only, which solve for every variable's
+//!    rate): per bound, the change of p at which its ≈ 0 quantity (slack or multiplier) would
+//!    reach zero to first order; the nearest each way is reported, and `--validate` notes a
+//!    step beyond it. It is an estimate, not a guarantee: on the Park model's ACT10 N = 50
+//!    optimum (80 weakly active bounds, 2026-12-24) RECT's hip moment-arm scale has a
+//!    first-order radius of −3.4 % / +2.4 %, yet at ±0.1 % the re-solved metabolic derivative
+//!    is 6.8 % from the barrier's (forward and backward differences −2.75 and −3.97 W), and
+//!    at ±0.01 % 0.06 %.
 //!
 //! Nothing here solves an NLP; `pedalopt sensitivity --validate` compares against re-solves.
 
@@ -279,6 +287,26 @@ pub struct ParameterSensitivity {
     pub validity: Validity,
     /// The weakly active bounds that restrict the validity.
     pub limited_by: Vec<String>,
+    /// With [`Method::Barrier`]: how far p may move before a bound changes activity, to first
+    /// order ([`Radius`]).
+    pub radius: Option<Radius>,
+}
+
+/// The relative parameter change Δp/|p| (absolute where p = 0), each way, at which the first
+/// bound changes activity to first order (module docs, step 5b): the first free bound's slack
+/// or held bound's multiplier to reach zero, and which bound it is. Infinite where none moves
+/// towards zero.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Radius {
+    pub decrease: (f64, String),
+    pub increase: (f64, String),
+}
+
+impl Radius {
+    /// The smaller of the two ways.
+    pub fn smallest(&self) -> f64 {
+        self.decrease.0.min(self.increase.0)
+    }
 }
 
 /// The result of [`analyse`].
@@ -516,6 +544,8 @@ impl Curvature {
 /// Everything evaluated at the optimum that does not depend on the active set: computed once
 /// and shared by the active-set policies [`analyse`] tries.
 struct AtOptimum {
+    /// The point.
+    x: Vec<f64>,
     jac: Vec<JacobianEntry>,
     /// Hessian of the Lagrangian: lower-triangle structure and values.
     hs: Vec<(usize, usize)>,
@@ -566,6 +596,7 @@ impl AtOptimum {
             })
             .collect();
         Ok(AtOptimum {
+            x: x.to_vec(),
             jac,
             hs,
             hv,
@@ -1385,6 +1416,114 @@ fn polish(
     })
 }
 
+/// The barrier derivative's validity radius for parameter column `col` (module docs, step
+/// 5b) from the forward solution `z` over K's columns: per bound, its ≈ 0 quantity (the
+/// multiplier where it exceeds the slack in the classification's scaled units, else the
+/// slack) and that quantity's rate — for a variable bound the slack's dx and the
+/// multiplier's `−(z/s) dx` (the linearised complementarity s z = μ), for an inequality row
+/// its slack's `J dx + ∂(g − b)/∂p` and its multiplier's dλ — give the change of p at which
+/// it reaches zero.
+#[allow(clippy::too_many_arguments)]
+fn radius(
+    t: &mut Transcription<PedalingDae>,
+    x: &[f64],
+    mult: MultiplierSlices,
+    active: &ActiveSet,
+    free: &[usize],
+    rows: &[usize],
+    jac: &[JacobianEntry],
+    z: &faer::Mat<f64>,
+    col: usize,
+    dres: &[f64],
+    pv: f64,
+) -> Radius {
+    let (n, m) = (t.n_x(), t.n_g());
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    let mut g = vec![0.0; m];
+    let finite = t.constraints(x, false, &mut g);
+    let nv = t.n_vars;
+    let mut dx = vec![0.0; n];
+    for (kk, &j) in free.iter().enumerate() {
+        dx[j] = z[(kk, col)];
+    }
+    // (Δp, bound) closest each way; `what` names it only when it is kept.
+    let mut down = (f64::INFINITY, usize::MAX, false);
+    let mut up = (f64::INFINITY, usize::MAX, false);
+    let mut consider = |dp: f64, index: usize, is_row: bool| {
+        if !dp.is_finite() || dp == 0.0 {
+            return;
+        }
+        let slot = if dp > 0.0 { &mut up } else { &mut down };
+        if dp.abs() < slot.0 {
+            *slot = (dp.abs(), index, is_row);
+        }
+    };
+    // Δp at which the ≈ 0 one of (slack, multiplier) reaches zero.
+    let crossing = |slack: f64, rate: f64, multiplier: f64, scaled_slack: f64, scaled_mult: f64| {
+        if scaled_mult > scaled_slack {
+            let dmult = -(multiplier / slack) * rate;
+            -multiplier / dmult
+        } else {
+            -slack / rate
+        }
+    };
+    for j in 0..n {
+        if active.variables[j] == Activity::Fixed || dx[j] == 0.0 {
+            continue;
+        }
+        let sc = t.dae.variable_scale(j % nv);
+        if xl[j].is_finite() && mult.x_lower[j] > 0.0 {
+            let s = x[j] - xl[j];
+            let zl = mult.x_lower[j];
+            consider(crossing(s, dx[j], zl, s / sc, zl * sc), j, false);
+        }
+        if xu[j].is_finite() && mult.x_upper[j] > 0.0 {
+            let s = xu[j] - x[j];
+            let zu = mult.x_upper[j];
+            consider(crossing(s, -dx[j], zu, s / sc, zu * sc), j, false);
+        }
+    }
+    if finite {
+        let mut jdx = vec![0.0; m];
+        for &((r, c), v) in jac {
+            jdx[r] += v * dx[c];
+        }
+        for (a, &r) in rows.iter().enumerate() {
+            let upper = match active.rows[r] {
+                Activity::Lower => false,
+                Activity::Upper => true,
+                _ => continue,
+            };
+            let c = t.constraint_scale(r);
+            let dlambda = z[(free.len() + a, col)];
+            let (s, v, ds, dv) = if upper {
+                (gu[r] - g[r], mult.g[r], -(jdx[r] + dres[r]), dlambda)
+            } else {
+                (g[r] - gl[r], -mult.g[r], jdx[r] + dres[r], -dlambda)
+            };
+            let dp = if v / c > c * s { -v / dv } else { -s / ds };
+            consider(dp, r, true);
+        }
+    }
+    let pv = if pv == 0.0 { 1.0 } else { pv.abs() };
+    let named = |slot: (f64, usize, bool)| -> (f64, String) {
+        if slot.1 == usize::MAX {
+            return (f64::INFINITY, String::new());
+        }
+        let name = if slot.2 {
+            t.constraint_name(slot.1)
+        } else {
+            t.variable_name(slot.1)
+        };
+        (slot.0 / pv, name)
+    };
+    Radius {
+        decrease: named(down),
+        increase: named(up),
+    }
+}
+
 /// [`analyse_with`] at the polished point of `active` (step 2a), or at Ipopt's iterate
 /// `evaluated` where the polish fails (the reason goes into [`Analysis::polish`]).
 #[allow(clippy::too_many_arguments)]
@@ -1451,6 +1590,7 @@ fn analyse_with(
     let n = t.n_x();
     let barrier = active.policy == WeakPolicy::Barrier;
     let AtOptimum {
+        x,
         jac,
         hs,
         hv,
@@ -1548,7 +1688,8 @@ fn analyse_with(
         .collect();
     // Adjoint solves (one column per outcome and per weakly active bound) when they are fewer
     // than the parameters, forward solves (one column per parameter) otherwise.
-    let adjoint = outcomes.len() + phis.len() < parameters.len();
+    // The barrier's validity radius (step 5b) needs every variable's rate: forward solves.
+    let adjoint = !barrier && outcomes.len() + phis.len() < parameters.len();
     let (sol, adjoint_sol, solve_residual) = if adjoint {
         let mut g = faer::Mat::<f64>::zeros(order, outcomes.len() + phis.len());
         for (i, grad) in grads.iter().enumerate() {
@@ -1674,6 +1815,15 @@ fn analyse_with(
             derivatives,
             validity,
             limited_by,
+            radius: match (&sol, barrier) {
+                (Some(z), true) => {
+                    let pv = p.value(&t.dae.system.model);
+                    Some(radius(
+                        t, x, mult, &active, &free, &rows, jac, z, col, dres, pv,
+                    ))
+                }
+                _ => None,
+            },
         });
     }
     Ok(Analysis {

@@ -259,6 +259,7 @@ mod tests {
                     Validity::IncreaseOnly
                 },
                 limited_by: Vec::new(),
+                radius: None,
             })
             .collect();
         Analysis {
