@@ -69,7 +69,11 @@
 //!    per parameter. Both give the same numbers (ACT10 N = 50, 50 parameters: largest
 //!    relative difference 1e-8, identical validity flags; measured 2026-12-23).
 //! 4. *Envelope check*: the criterion's value has `dJ*/dp = ∂f/∂p + λ_Aᵀ (∂g_A/∂p − ∂b_A/∂p)`
-//!    without any solve; both are reported and must agree ([`Analysis::envelope`]).
+//!    without any solve; both are reported and must agree ([`Analysis::envelope`]). For the
+//!    barrier derivatives the bound multipliers' terms `Σ (z_L − z_U)_j dx_j − Σ λ_r ds_r`
+//!    (inequality rows) are added, which vanish at the active set's KKT point
+//!    ([`barrier_envelope_term`]): on TRACKING N = 50 with all 62 parameters the check is
+//!    4.6e-10 with them and 2.2e-3 without (2026-12-24).
 //! 5. *One-sidedness*: for each weakly active bound the quantity that is ≈ 0 (the multiplier if
 //!    it is held active, the slack if it is free) must not decrease; its rate from step 3 says
 //!    for which sign of dp the derivative holds ([`Validity`]). With a strict active set the
@@ -1416,6 +1420,43 @@ fn polish(
     })
 }
 
+/// What the barrier's bound multipliers add to the envelope theorem's dJ*/dp (module docs,
+/// step 4): at a barrier point the objective's total derivative is
+/// `∂f/∂p + λᵀ ∂(g − b)/∂p + Σ_j (z_L − z_U)_j dx_j − Σ_r λ_r ds_r` over the inequality rows
+/// in K (ds_r = J_r dx + ∂(g − b)_r/∂p), from stationarity `∇f + Jᵀλ − z_L + z_U = 0`; at the
+/// active set's exact KKT point the last two sums vanish (held variables do not move, free
+/// ones have no multiplier), at a barrier point they are O(μ) times the rates of the slacks.
+fn barrier_envelope_term(
+    active: &ActiveSet,
+    mult: MultiplierSlices,
+    jac: &[JacobianEntry],
+    rows: &[usize],
+    dx: &[f64],
+    dres: &[f64],
+) -> f64 {
+    let bounds: f64 = dx
+        .iter()
+        .enumerate()
+        .map(|(j, v)| (mult.x_lower[j] - mult.x_upper[j]) * v)
+        .sum();
+    let inequality: Vec<bool> = active
+        .barrier
+        .as_ref()
+        .map_or(Vec::new(), |b| b.rows.iter().map(|v| *v != 0.0).collect());
+    let mut jdx = vec![0.0; dres.len()];
+    for &((r, c), v) in jac {
+        if inequality.get(r).copied().unwrap_or(false) {
+            jdx[r] += v * dx[c];
+        }
+    }
+    let rows_term: f64 = rows
+        .iter()
+        .filter(|&&r| inequality.get(r).copied().unwrap_or(false))
+        .map(|&r| mult.g[r] * (jdx[r] + dres[r]))
+        .sum();
+    bounds - rows_term
+}
+
 /// The barrier derivative's validity radius for parameter column `col` (module docs, step
 /// 5b) from the forward solution `z` over K's columns: per bound, its ≈ 0 quantity (the
 /// multiplier where it exceeds the slack in the classification's scaled units, else the
@@ -1743,7 +1784,10 @@ fn analyse_with(
             };
             derivatives.push(total);
             if *o == Outcome::Objective {
-                let env = d.objective + rows.iter().map(|&r| mult.g[r] * dres[r]).sum::<f64>();
+                let mut env = d.objective + rows.iter().map(|&r| mult.g[r] * dres[r]).sum::<f64>();
+                if barrier {
+                    env += barrier_envelope_term(&active, mult, jac, &rows, &dx, dres);
+                }
                 envelope.push((env, total));
             }
         }
