@@ -375,6 +375,31 @@ impl Analysis {
     }
 }
 
+/// The NLP's variable and row bounds and the rows' values at x.
+struct Bounds {
+    xl: Vec<f64>,
+    xu: Vec<f64>,
+    gl: Vec<f64>,
+    gu: Vec<f64>,
+    g: Vec<f64>,
+}
+
+impl Bounds {
+    fn at(t: &mut Transcription<PedalingDae>, x: &[f64]) -> Result<Bounds, SensitivityError> {
+        let (n, m) = (t.n_x(), t.n_g());
+        let (mut xl, mut xu, mut gl, mut gu) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+        t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+        let mut g = vec![0.0; m];
+        if !t.constraints(x, true, &mut g) {
+            return Err(SensitivityError::Evaluation(
+                "the constraints are not finite at the solution".into(),
+            ));
+        }
+        Ok(Bounds { xl, xu, gl, gu, g })
+    }
+}
+
 /// Classify every bound at (x, multipliers) (module docs, step 1).
 pub fn active_set(
     t: &mut Transcription<PedalingDae>,
@@ -382,14 +407,7 @@ pub fn active_set(
     mult: MultiplierSlices,
 ) -> Result<ActiveSet, SensitivityError> {
     let (n, m) = (t.n_x(), t.n_g());
-    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
-    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
-    let mut g = vec![0.0; m];
-    if !t.constraints(x, true, &mut g) {
-        return Err(SensitivityError::Evaluation(
-            "the constraints are not finite at the solution".into(),
-        ));
-    }
+    let Bounds { xl, xu, gl, gu, g } = Bounds::at(t, x)?;
     let nv = t.n_vars;
     let mut degenerate = Vec::new();
     let mut classify = |lower: (f64, f64),
@@ -841,14 +859,7 @@ fn barrier_set(
     active: &ActiveSet,
 ) -> Result<ActiveSet, SensitivityError> {
     let (n, m) = (t.n_x(), t.n_g());
-    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
-    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
-    let mut g = vec![0.0; m];
-    if !t.constraints(x, true, &mut g) {
-        return Err(SensitivityError::Evaluation(
-            "the constraints are not finite at the solution".into(),
-        ));
-    }
+    let Bounds { xl, xu, gl, gu, g } = Bounds::at(t, x)?;
     let mut out = with_weak_policy(active, WeakPolicy::ReleaseAll);
     out.policy = WeakPolicy::Barrier;
     // Ipopt keeps every iterate strictly inside its bounds; a slack of zero would be a
@@ -1479,10 +1490,13 @@ fn radius(
     pv: f64,
 ) -> Radius {
     let (n, m) = (t.n_x(), t.n_g());
-    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
-    t.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
-    let mut g = vec![0.0; m];
-    let finite = t.constraints(x, false, &mut g);
+    let Ok(Bounds { xl, xu, gl, gu, g }) = Bounds::at(t, x) else {
+        let none = (f64::INFINITY, String::new());
+        return Radius {
+            decrease: none.clone(),
+            increase: none,
+        };
+    };
     let nv = t.n_vars;
     let mut dx = vec![0.0; n];
     for (kk, &j) in free.iter().enumerate() {
@@ -1525,7 +1539,7 @@ fn radius(
             consider(crossing(s, -dx[j], zu, s / sc, zu * sc), j, false);
         }
     }
-    if finite {
+    {
         let mut jdx = vec![0.0; m];
         for &((r, c), v) in jac {
             jdx[r] += v * dx[c];
