@@ -129,6 +129,17 @@ fn predictions_match_re_solves_at_small_n() {
             "--out",
             barrier.to_str().unwrap(),
         ]);
+        let barrier_summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(barrier.join("summary.json")).unwrap())
+                .unwrap();
+        // With the bound multipliers' terms the envelope check holds for the barrier
+        // derivatives too (module docs, step 4; measured 8.0e-10, 8.6e-7 and 3.8e-9).
+        let envelope = barrier_summary["kkt"]["envelope_consistency"].as_f64();
+        println!("{criterion} barrier envelope check {envelope:?}");
+        assert!(
+            envelope.is_some_and(|e| e <= 1e-5),
+            "{criterion}: barrier envelope check {envelope:?}"
+        );
         let barrier_csv = std::fs::read_to_string(barrier.join("sensitivities.csv")).unwrap();
         for row in validation(&out) {
             let (p, o, _, res, _, validity) = &row;
