@@ -15,6 +15,7 @@
 //! | `<MUSCLE>.tendon_slack_length` | tendon slack length L_s (both legs) | m |
 //! | `<MUSCLE>.optimal_length` | optimal fibre length L_opt (both legs); mass and volume ∝ L_opt | m |
 //! | `<MUSCLE>.moment_arm_scale.<joint>` | moment-arm scale s of the muscle's path about `hip`, `knee` or `ankle`, for the joints it crosses (both legs); 1 as loaded (below) | 1 |
+//! | `thigh_length`, `shank_length` | length of the thigh (hip to knee) or shank (knee to ankle) segment; its COM offset from the proximal joint, mass and inertia stay, and so do the muscle paths (below) | m |
 //! | `crank_length` | crank length | m |
 //! | `hip_to_crank_distance` | distance d from the crank axis to the hip; hip = d (−cos α, sin α) | m |
 //! | `seat_tube_angle` | seat-tube angle α above horizontal | deg |
@@ -61,8 +62,20 @@
 //! [`UnknownParameter`] error listing the available names). The path-fit ranges and the
 //! model file (`Model::file`) are not changed.
 //!
-//! Not (yet) available: segment lengths; naming one is an [`UnknownParameter`] error that lists
-//! what is.
+//! # Segment lengths
+//!
+//! `thigh_length` and `shank_length` move the knee or the ankle along the segment's axis: the
+//! segment vector (0, −L) of the body frame changes, and with it the positions of every point
+//! distal to it (the distal segments' COMs, the spindle: the loop closure and the legs'
+//! equations of motion). What the model file gives separately stays as it is: the segment's
+//! COM offset from its proximal joint, its mass and inertia, and the muscles' MTU-length
+//! polynomials, which are functions of the joint angles fitted once (`fit-paths`). The
+//! derivative is therefore that of a rider whose segment is longer with the same mass
+//! distribution near the proximal joint and the same muscle paths — a partial change of
+//! anthropometry; a consistent one (COM, inertia and muscle attachments scaling with the
+//! segment) would also need the paths refitted. The derivatives are in
+//! [`crate::skeleton::kinematics::loop_closure_segment_derivative`] and
+//! [`crate::skeleton::dynamics::leg_residual_segment_derivative`].
 
 use super::{Joint, Model, PathValues};
 
@@ -81,6 +94,10 @@ pub enum ModelParameter {
     OptimalLength(usize),
     /// Moment-arm scale of muscle `m`'s path about a joint it crosses [1] (module docs).
     MomentArmScale(usize, Joint),
+    /// Length of the thigh segment [m] (module docs).
+    ThighLength,
+    /// Length of the shank segment [m].
+    ShankLength,
     CrankLength,
     HipToCrankDistance,
     SeatTubeAngle,
@@ -112,7 +129,9 @@ const MUSCLE_FIELDS: [&str; 5] = [
     "tendon_slack_length",
     "optimal_length",
 ];
-const GLOBAL: [(&str, ModelParameter); 5] = [
+const GLOBAL: [(&str, ModelParameter); 7] = [
+    ("thigh_length", ModelParameter::ThighLength),
+    ("shank_length", ModelParameter::ShankLength),
     ("crank_length", ModelParameter::CrankLength),
     ("hip_to_crank_distance", ModelParameter::HipToCrankDistance),
     ("seat_tube_angle", ModelParameter::SeatTubeAngle),
@@ -216,6 +235,8 @@ impl ModelParameter {
             ModelParameter::MaxForce(_) => "N",
             ModelParameter::ActivationTime(_) | ModelParameter::DeactivationTime(_) => "s",
             ModelParameter::CrankLength
+            | ModelParameter::ThighLength
+            | ModelParameter::ShankLength
             | ModelParameter::HipToCrankDistance
             | ModelParameter::TendonSlackLength(_)
             | ModelParameter::OptimalLength(_) => "m",
@@ -236,6 +257,8 @@ impl ModelParameter {
             ModelParameter::OptimalLength(m) => model.muscles[m].optimal_length,
             ModelParameter::MomentArmScale(m, j) => model.muscles[m].moment_arm_scale[j as usize],
             ModelParameter::CrankLength => model.crank_length,
+            ModelParameter::ThighLength => model.thigh.length,
+            ModelParameter::ShankLength => model.shank.length,
             ModelParameter::HipToCrankDistance => hip_polar(model).0,
             ModelParameter::SeatTubeAngle => hip_polar(model).1.to_degrees(),
             ModelParameter::Cadence => model.task.cadence_rpm,
@@ -318,6 +341,16 @@ impl ModelParameter {
                 }
                 out.crank_length = value;
             }
+            ModelParameter::ThighLength | ModelParameter::ShankLength => {
+                if !positive {
+                    return Err(invalid("a segment length must be positive and finite"));
+                }
+                if *self == ModelParameter::ThighLength {
+                    out.thigh.length = value;
+                } else {
+                    out.shank.length = value;
+                }
+            }
             ModelParameter::HipToCrankDistance => {
                 if !positive {
                     return Err(invalid("the distance must be positive and finite"));
@@ -385,6 +418,16 @@ impl ModelParameter {
                 moment_arm_second_derivative: d.moment_arm_second_derivative.map(|v| v / s),
             },
         ))
+    }
+
+    /// For a segment length: (the segment's index in the leg, ∂(segment vector)/∂L in its body
+    /// frame) — the skeleton's segment vector is (0, −L) (`crate::skeleton::Skeleton`).
+    pub fn segment_derivative(&self) -> Option<(usize, [f64; 2])> {
+        match self {
+            ModelParameter::ThighLength => Some((0, [0.0, -1.0])),
+            ModelParameter::ShankLength => Some((1, [0.0, -1.0])),
+            _ => None,
+        }
     }
 
     /// ∂hip/∂p for the frame parameters (zero for the others) [m per unit of p].

@@ -28,6 +28,12 @@
 //! - `crank_length` r: the pedal `P = σ r (sin θ, cos θ)` and its θ-derivatives are linear in
 //!   r, so the loop-closure rows' pedal parts and the crank row's `Σ P'·λ` change by
 //!   (part)/r.
+//! - `thigh_length`, `shank_length`: the segment vector (0, −L) moves the distal bodies' COMs
+//!   and the spindle: the loop-closure rows and their Jacobian change by
+//!   [`crate::skeleton::kinematics::loop_closure_segment_derivative`], the legs' equations of
+//!   motion (value and Jacobian over ψ, ψ̇, ψ̈, λ) by
+//!   [`crate::skeleton::dynamics::leg_residual_segment_derivative`]; the muscle paths, the
+//!   joint-moment rows and the crank row do not depend on them.
 //! - `hip_to_crank_distance`, `seat_tube_angle`: the hip, hence the spindle position
 //!   `S(ψ)`, moves by ∂hip/∂p (loop-closure position rows; velocities and accelerations and
 //!   every Jacobian entry are independent of the hip).
@@ -45,7 +51,9 @@ use crate::muscle::contraction::{
     tendon_parameter_derivatives,
 };
 use crate::point::PointState;
-use crate::skeleton::kinematics::pedal;
+use crate::skeleton::dynamics::leg_residual_segment_derivative;
+use crate::skeleton::kinematics::{loop_closure_segment_derivative, pedal};
+use crate::skeleton::leg_angles;
 use crate::skeleton::{JOINT_MAP, Leg};
 use crate::transcription::{ParameterDependence, ParametricDae, PointParameterDerivative};
 
@@ -259,6 +267,68 @@ impl PedalingDae {
                 }
                 out.path.push((rows::CRANK, crank));
                 out.path_jacobian.push((rows::CRANK, l.q, crank_theta));
+            }
+            ModelParameter::ThighLength | ModelParameter::ShankLength => {
+                let (seg, dir) = p.segment_derivative().expect("a segment length");
+                let sk = &self.system.skeleton;
+                let (q, v, a) = (l.coordinates(x), l.velocities(x), l.accelerations(x));
+                let lam = l.reactions(x);
+                for leg in Leg::BOTH {
+                    let li = leg as usize;
+                    let i0 = leg.first_coordinate();
+                    // Loop closure (rows and columns as `fill_path_with`).
+                    let lc = loop_closure_segment_derivative(sk, leg, q, v, a, seg, dir);
+                    let cols = [0, i0, i0 + 1, i0 + 2];
+                    for comp in 0..2 {
+                        let r = rows::LOOP_POSITION + 2 * li + comp;
+                        out.path.push((r, lc.position[comp]));
+                        for (k, &cc) in cols.iter().enumerate() {
+                            out.path_jacobian
+                                .push((r, l.q + cc, lc.d_position[comp][k]));
+                        }
+                        let r = rows::LOOP_VELOCITY + 2 * li + comp;
+                        out.path.push((r, lc.velocity[comp]));
+                        for (k, &cc) in cols.iter().enumerate() {
+                            out.path_jacobian
+                                .push((r, l.q + cc, lc.d_velocity_q[comp][k]));
+                            out.path_jacobian
+                                .push((r, l.v + cc, lc.d_position[comp][k]));
+                        }
+                        let r = rows::LOOP_ACCELERATION + 2 * li + comp;
+                        out.path.push((r, lc.acceleration[comp]));
+                        for (k, &cc) in cols.iter().enumerate() {
+                            out.path_jacobian
+                                .push((r, l.q + cc, lc.d_acceleration_q[comp][k]));
+                            out.path_jacobian
+                                .push((r, l.v + cc, lc.d_acceleration_v[comp][k]));
+                            out.path_jacobian
+                                .push((r, l.acc + cc, lc.d_position[comp][k]));
+                        }
+                    }
+                    // The leg's equations of motion (∂/∂τ does not depend on the segments).
+                    let res = leg_residual_segment_derivative(
+                        sk,
+                        &leg_angles(q, leg),
+                        &leg_angles(v, leg),
+                        &leg_angles(a, leg),
+                        lam[li],
+                        seg,
+                        dir,
+                    );
+                    for k in 0..3 {
+                        let r = rows::LEG_EOM + 3 * li + k;
+                        out.path.push((r, res.r[k]));
+                        for j in 0..3 {
+                            out.path_jacobian.push((r, l.q + i0 + j, res.d_q[k][j]));
+                            out.path_jacobian.push((r, l.v + i0 + j, res.d_v[k][j]));
+                            out.path_jacobian.push((r, l.acc + i0 + j, res.d_a[k][j]));
+                        }
+                        for c in 0..2 {
+                            out.path_jacobian
+                                .push((r, l.lambda + 2 * li + c, res.d_lambda[k][c]));
+                        }
+                    }
+                }
             }
             ModelParameter::HipToCrankDistance | ModelParameter::SeatTubeAngle => {
                 let dh = p.hip_derivative(model);

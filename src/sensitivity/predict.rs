@@ -222,8 +222,20 @@ fn model_differences(a: &Model, b: &Model) -> Vec<&'static str> {
     );
     check("gravity", a.gravity == b.gravity);
     check("pelvis angle", a.pelvis_angle == b.pelvis_angle);
-    check("thigh segment", a.thigh == b.thigh);
-    check("shank segment", a.shank == b.shank);
+    // Their lengths are parameters (`thigh_length`, `shank_length`).
+    let other_than_length = |x: &crate::model::LongSegment, y: &crate::model::LongSegment| {
+        let mut y = y.clone();
+        y.length = x.length;
+        *x == y
+    };
+    check(
+        "thigh segment (mass, COM offset or inertia)",
+        other_than_length(&a.thigh, &b.thigh),
+    );
+    check(
+        "shank segment (mass, COM offset or inertia)",
+        other_than_length(&a.shank, &b.shank),
+    );
     check("foot segment", a.foot == b.foot);
     check("crank inertia", a.crank_inertia == b.crank_inertia);
     check("energetics constants", a.energetics == b.energetics);
@@ -350,7 +362,7 @@ mod tests {
         let gmax = other.muscles.iter().position(|m| m.name == "GMAX").unwrap();
         other.muscles[gmax].pennation += 0.1;
         other.muscles[gmax].path.a0 += 0.01;
-        other.thigh.length += 0.01;
+        other.thigh.mass += 0.1;
         let got = predict(&a, &this, &other);
         let text = got.not_represented.join("\n");
         for want in [
@@ -358,7 +370,7 @@ mod tests {
             "muscle RECT_HIP is new in variant",
             "GMAX: pennation differs",
             "GMAX: path (MTU length polynomial) differs",
-            "thigh segment differs",
+            "thigh segment (mass, COM offset or inertia) differs",
         ] {
             assert!(text.contains(want), "missing {want:?} in\n{text}");
         }

@@ -93,6 +93,90 @@ pub fn leg_residual(
     out
 }
 
+/// ∂/∂t of every field of [`leg_residual`] (the residual and its derivatives with respect to
+/// ψ, ψ̇, ψ̈ and λ) where the skeleton's segment vector `seg` (0 thigh, 1 shank, 2 foot →
+/// spindle) is `s_seg + t dir` — the derivative with respect to a segment length (`dir` =
+/// (0, −1) for the thigh and shank, `crate::model::ModelParameter::segment_derivative`).
+///
+/// The segment vector enters through the COM Jacobians of the distal bodies,
+/// `A_ik = R'(ψ_k) s_k` and `B_ik = R(ψ_k) s_k` for k = seg < i (so `δA_i,seg = R'(ψ_seg) dir`,
+/// `δB_i,seg = R(ψ_seg) dir`, zero elsewhere; the body's own COM offset c_i does not change),
+/// and through the spindle's Jacobian `∂S/∂ψ_seg = R'(ψ_seg) s_seg`. Every product of
+/// [`leg_residual`] then differentiates by the product rule, line by line:
+/// `δr_k = Σ_{i≥k} m_i (δA_ik·a_i + A_ik·δa_i) − δ(∂S/∂ψ_k)·λ` with
+/// `δa_i = Σ_j ψ̈_j δA_ij − ψ̇_j² δB_ij` the change of the COM accelerations, and likewise for
+/// the mass matrix `Σ m_i A_ik·A_il`, the velocity terms `Σ m_i A_ik·B_il (−2ψ̇_l)`, the
+/// position terms and `∂r/∂λ = −∂S/∂ψ`.
+pub fn leg_residual_segment_derivative(
+    sk: &Skeleton,
+    psi: &[f64; 3],
+    dpsi: &[f64; 3],
+    ddpsi: &[f64; 3],
+    lambda: [f64; 2],
+    seg: usize,
+    dir: [f64; 2],
+) -> LegResidual {
+    let mut a_ = [[[0.0; 2]; 3]; 3];
+    let mut b_ = [[[0.0; 2]; 3]; 3];
+    let mut da = [[[0.0; 2]; 3]; 3];
+    let mut db = [[[0.0; 2]; 3]; 3];
+    for i in 0..3 {
+        for k in 0..3 {
+            if let Some(v) = contribution(sk, i, k) {
+                a_[i][k] = rot_d(psi[k], v);
+                b_[i][k] = rot(psi[k], v);
+                if k == seg && k < i {
+                    da[i][k] = rot_d(psi[k], dir);
+                    db[i][k] = rot(psi[k], dir);
+                }
+            }
+        }
+    }
+    let mut acc = [[0.0, sk.gravity]; 3];
+    let mut dacc = [[0.0; 2]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            for c in 0..2 {
+                acc[i][c] += ddpsi[j] * a_[i][j][c] - dpsi[j] * dpsi[j] * b_[i][j][c];
+                dacc[i][c] += ddpsi[j] * da[i][j][c] - dpsi[j] * dpsi[j] * db[i][j][c];
+            }
+        }
+    }
+    let mut out = LegResidual::default();
+    for k in 0..3 {
+        let (dask, dbsk) = if k == seg {
+            (rot_d(psi[k], dir), rot(psi[k], dir))
+        } else {
+            ([0.0; 2], [0.0; 2])
+        };
+        let mut r = -dot(dask, lambda);
+        for i in k..3 {
+            let m = sk.mass[i];
+            r += m * (dot(da[i][k], acc[i]) + dot(a_[i][k], dacc[i]));
+            out.d_q[k][k] -= m * (dot(db[i][k], acc[i]) + dot(b_[i][k], dacc[i]));
+            for l in 0..=i {
+                out.d_a[k][l] += m * (dot(da[i][k], a_[i][l]) + dot(a_[i][k], da[i][l]));
+                out.d_v[k][l] +=
+                    m * (dot(da[i][k], b_[i][l]) + dot(a_[i][k], db[i][l])) * (-2.0 * dpsi[l]);
+                let w = dpsi[l] * dpsi[l];
+                let dg = [
+                    -ddpsi[l] * b_[i][l][0] - w * a_[i][l][0],
+                    -ddpsi[l] * b_[i][l][1] - w * a_[i][l][1],
+                ];
+                let ddg = [
+                    -ddpsi[l] * db[i][l][0] - w * da[i][l][0],
+                    -ddpsi[l] * db[i][l][1] - w * da[i][l][1],
+                ];
+                out.d_q[k][l] += m * (dot(da[i][k], dg) + dot(a_[i][k], ddg));
+            }
+        }
+        out.d_q[k][k] += dot(dbsk, lambda);
+        out.d_lambda[k] = [-dask[0], -dask[1]];
+        out.r[k] = r;
+    }
+    out
+}
+
 /// Residual of the crank's equation of motion, `I_c θ̈ + T_load(θ̇) + Σ_leg P_θ,leg·λ_leg`,
 /// and its derivatives with respect to (θ, θ̇, θ̈, λ_R, λ_L).
 #[derive(Debug, Clone, Copy, Default)]
@@ -347,6 +431,74 @@ mod tests {
             }
         }
         stats.assert_ok("equations of motion");
+    }
+
+    /// [`leg_residual_segment_derivative`] against central differences of every field of
+    /// [`leg_residual`] over each segment vector's components, at several states.
+    #[test]
+    fn leg_residual_segment_derivatives_match_fd() {
+        let sk = test_skeleton();
+        let mut stats = DerivativeStats::default();
+        let states = [
+            (
+                [0.9, -0.3, -0.2],
+                [2.0, -3.5, 4.0],
+                [10.0, -25.0, 30.0],
+                [30.0, 200.0],
+            ),
+            (
+                [1.4, 0.2, -0.6],
+                [-1.0, 6.0, -2.5],
+                [-40.0, 12.0, 5.0],
+                [-80.0, 150.0],
+            ),
+        ];
+        let tau = [20.0, -10.0, 5.0];
+        for (psi, dpsi, ddpsi, lam) in states {
+            for seg in 0..3 {
+                for dir in [[0.0, -1.0], [1.0, 0.0]] {
+                    let d =
+                        leg_residual_segment_derivative(&sk, &psi, &dpsi, &ddpsi, lam, seg, dir);
+                    let at = |t: f64| {
+                        let mut s2 = sk.clone();
+                        s2.segment[seg] = [
+                            sk.segment[seg][0] + t * dir[0],
+                            sk.segment[seg][1] + t * dir[1],
+                        ];
+                        leg_residual(&s2, &psi, &dpsi, &ddpsi, lam, &tau)
+                    };
+                    for k in 0..3 {
+                        stats.record("δr", d.r[k], fd_reference(|t| at(t).r[k], 0.0, 1e-3));
+                        for l in 0..3 {
+                            stats.record(
+                                "δ∂r/∂q",
+                                d.d_q[k][l],
+                                fd_reference(|t| at(t).d_q[k][l], 0.0, 1e-3),
+                            );
+                            stats.record(
+                                "δ∂r/∂v",
+                                d.d_v[k][l],
+                                fd_reference(|t| at(t).d_v[k][l], 0.0, 1e-3),
+                            );
+                            stats.record(
+                                "δ∂r/∂a",
+                                d.d_a[k][l],
+                                fd_reference(|t| at(t).d_a[k][l], 0.0, 1e-3),
+                            );
+                        }
+                        for c in 0..2 {
+                            stats.record(
+                                "δ∂r/∂λ",
+                                d.d_lambda[k][c],
+                                fd_reference(|t| at(t).d_lambda[k][c], 0.0, 1e-3),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        stats.assert_ok("segment derivatives of the equations of motion");
+        assert!(stats.cases >= 432, "{} cases", stats.cases);
     }
 
     /// The residual is the virtual-power form of Lagrange's equations: check it against the

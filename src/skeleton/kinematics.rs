@@ -106,6 +106,31 @@ pub fn loop_closure(sk: &Skeleton, leg: Leg, q: &[f64], v: &[f64], a: &[f64]) ->
     out
 }
 
+/// ∂/∂t of every field of [`loop_closure`] where the skeleton's segment vector `seg` is
+/// `s_seg + t dir` (a segment length: `crate::model::ModelParameter::segment_derivative`).
+/// Every field of the loop closure is linear in the hip position, the segment vectors and the
+/// crank length jointly (S = hip + Σ_j R(ψ_j) s_j, its ψ-derivatives R'(ψ_j) s_j and −R(ψ_j)
+/// s_j, and P ∝ r), so the derivative is the loop closure of a skeleton with that one segment
+/// vector `dir` and no hip offset, other segments or crank: `δS = R(ψ_seg) dir`,
+/// `δΦ̇ = R'(ψ_seg) dir ψ̇_seg`, `δΦ̈ = R'(ψ_seg) dir ψ̈_seg − R(ψ_seg) dir ψ̇_seg²`, and their
+/// ψ, ψ̇, ψ̈-derivatives in the same way.
+pub fn loop_closure_segment_derivative(
+    sk: &Skeleton,
+    leg: Leg,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    seg: usize,
+    dir: [f64; 2],
+) -> LoopClosure {
+    let mut unit = sk.clone();
+    unit.hip = [0.0, 0.0];
+    unit.crank_length = 0.0;
+    unit.segment = [[0.0; 2]; 3];
+    unit.segment[seg] = dir;
+    loop_closure(&unit, leg, q, v, a)
+}
+
 /// Closed-form inverse kinematics of a leg: thigh and shank angles that put the spindle at the
 /// pedal for crank angle `theta` and foot angle `psi_foot`, with the knee in front of the
 /// hip–ankle line (the pedaling branch). `None` if the ankle is out of reach.
@@ -163,6 +188,60 @@ mod tests {
     use super::*;
     use crate::finite_diff::{DerivativeStats, fd_reference};
     use crate::skeleton::tests::test_skeleton;
+
+    /// [`loop_closure_segment_derivative`] against central differences of every field of
+    /// [`loop_closure`] over each segment vector's components, both legs.
+    #[test]
+    fn loop_closure_segment_derivatives_match_fd() {
+        let sk = test_skeleton();
+        let mut stats = DerivativeStats::default();
+        let q = [0.7, 0.9, -0.3, -0.2, 1.3, 0.4, -0.5];
+        let v = [8.3, 2.0, -3.5, 4.0, -1.0, 6.0, -2.5];
+        let a = [0.4, 10.0, -25.0, 30.0, -40.0, 12.0, 5.0];
+        for leg in Leg::BOTH {
+            for seg in 0..3 {
+                for dir in [[0.0, -1.0], [1.0, 0.0]] {
+                    let d = loop_closure_segment_derivative(&sk, leg, &q, &v, &a, seg, dir);
+                    let at = |t: f64| {
+                        let mut s2 = sk.clone();
+                        s2.segment[seg] = [
+                            sk.segment[seg][0] + t * dir[0],
+                            sk.segment[seg][1] + t * dir[1],
+                        ];
+                        loop_closure(&s2, leg, &q, &v, &a)
+                    };
+                    for c in 0..2 {
+                        let f = |get: &dyn Fn(&LoopClosure) -> f64| {
+                            fd_reference(|t| get(&at(t)), 0.0, 1e-3)
+                        };
+                        stats.record("δΦ", d.position[c], f(&|l| l.position[c]));
+                        stats.record("δΦ̇", d.velocity[c], f(&|l| l.velocity[c]));
+                        stats.record("δΦ̈", d.acceleration[c], f(&|l| l.acceleration[c]));
+                        for k in 0..4 {
+                            stats.record("δ∂Φ/∂q", d.d_position[c][k], f(&|l| l.d_position[c][k]));
+                            stats.record(
+                                "δ∂Φ̇/∂q",
+                                d.d_velocity_q[c][k],
+                                f(&|l| l.d_velocity_q[c][k]),
+                            );
+                            stats.record(
+                                "δ∂Φ̈/∂q",
+                                d.d_acceleration_q[c][k],
+                                f(&|l| l.d_acceleration_q[c][k]),
+                            );
+                            stats.record(
+                                "δ∂Φ̈/∂v",
+                                d.d_acceleration_v[c][k],
+                                f(&|l| l.d_acceleration_v[c][k]),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        stats.assert_ok("segment derivatives of the loop closure");
+        assert!(stats.cases > 300, "{} cases", stats.cases);
+    }
 
     #[test]
     fn inverse_kinematics_closes_the_loop() {
