@@ -70,14 +70,15 @@ fn validation(dir: &Path) -> Vec<(String, String, f64, f64, f64, String)> {
 
 /// The predicted derivatives of the objective, the metabolic power and the force
 /// effectiveness match re-solves at p (1 ± 0.1 %) within 5 % for two muscle parameters (an
-/// F_max and a biarticular muscle's moment-arm scale), a frame and a task parameter where the
+/// F_max and a biarticular muscle's moment-arm scale), a segment length, a frame and a task
+/// parameter where the
 /// derivative is two-sided, for ACT10, ENERGY and TRACKING at N = 16 — both the active set's
 /// (chosen by `--method auto` there, the polish succeeding) and the barrier's, which agree
 /// with each other to 0.1 %.
 #[test]
 fn predictions_match_re_solves_at_small_n() {
     let dir = Scratch::new("sensitivity-validate");
-    let params = "VAST.max_force,RECT.moment_arm_scale.hip,seat_tube_angle,cadence";
+    let params = "VAST.max_force,RECT.moment_arm_scale.hip,thigh_length,seat_tube_angle,cadence";
     let mut table = Vec::new();
     for criterion in ["ACT", "ENERGY", "TRACKING"] {
         let sol = solve(&dir, criterion, "16", &[]);
