@@ -291,8 +291,9 @@ pub struct ParameterSensitivity {
     pub validity: Validity,
     /// The weakly active bounds that restrict the validity.
     pub limited_by: Vec<String>,
-    /// With [`Method::Barrier`]: how far p may move before a bound changes activity, to first
-    /// order ([`Radius`]).
+    /// From the barrier derivatives ([`Method::Barrier`], and [`Method::Auto`] whichever it
+    /// reports): how far p may move before a bound changes activity, to first order
+    /// ([`Radius`]).
     pub radius: Option<Radius>,
 }
 
@@ -746,6 +747,14 @@ pub fn analyse(
             });
         }
         a.cross_check = Some(check);
+        // The radius comes from the barrier's solves (step 5b); it describes the same optimum.
+        if a.method == Method::ActiveSet
+            && let Ok(b) = &other
+        {
+            for (pa, pb) in a.parameters.iter_mut().zip(&b.parameters) {
+                pa.radius = pb.radius.clone();
+            }
+        }
     }
     chosen
 }
