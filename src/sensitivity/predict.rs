@@ -224,7 +224,7 @@ fn model_differences(a: &Model, b: &Model) -> Vec<&'static str> {
     check("pelvis angle", a.pelvis_angle == b.pelvis_angle);
     // Their lengths are parameters (`thigh_length`, `shank_length`).
     let other_than_length = |x: &crate::model::LongSegment, y: &crate::model::LongSegment| {
-        let mut y = y.clone();
+        let mut y = *y;
         y.length = x.length;
         *x == y
     };
