@@ -58,6 +58,11 @@ pub struct SensitivityArgs {
     /// pass, the barrier's otherwise, with the other's largest difference reported.
     #[arg(long, default_value = "auto")]
     pub method: String,
+    /// With `--method auto`: compute both methods' derivatives and report their largest
+    /// difference, and the barrier's first-order active-set radius, also where the active
+    /// set's derivatives are trusted (about twice the time; implied by --validate).
+    #[arg(long)]
+    pub cross_check: bool,
     /// Bars per outcome in elasticities.svg.
     #[arg(long, default_value_t = 15)]
     pub top: usize,
@@ -343,8 +348,16 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             all.push(*p);
         }
     }
-    let analysis =
-        analyse(&mut t, &loaded.x, mult, &all, &outcomes, method).map_err(|e| e.to_string())?;
+    let analysis = analyse(
+        &mut t,
+        &loaded.x,
+        mult,
+        &all,
+        &outcomes,
+        method,
+        args.cross_check || !validate.is_empty(),
+    )
+    .map_err(|e| e.to_string())?;
     let analysis_seconds = started.elapsed().as_secs_f64();
     if let Some(p) = analysis
         .parameters
@@ -580,6 +593,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "intervals": loaded.settings.intervals,
             "validate_step": args.step,
             "method": method.name(),
+            "cross_check": args.cross_check || !args.validate.is_empty(),
         }),
     )
     .map_err(|e| e.to_string())?;

@@ -35,8 +35,10 @@ pub const MAX_REFINEMENTS: usize = 30;
 /// caller's limit only decides whether the factorisation is replaced). A residual just under
 /// the limit is not enough where K is ill-conditioned: on the TRACKING N = 50 barrier KKT
 /// (2026-12-24) refinement stopped at 7.9e-9 and 7.8e-9 for two parameter batches whose
-/// common column dJ*/dp then differed by 0.1 %.
-pub const REFINEMENT_TARGET: f64 = 1e-15;
+/// common column dJ*/dp then differed by 0.1 %; refined to 1e-12 the two batches' cadence →
+/// metabolic derivative agrees to 3e-15 relative (1e-15 made `--method active-set` on ACT10
+/// N = 50 with 64 parameters take 0.57 s instead of 0.40 s).
+pub const REFINEMENT_TARGET: f64 = 1e-12;
 
 /// Which factorisation serves the solves.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -36,7 +36,7 @@
 //!    Ipopt's iterate with the reason reported, when no step reduces the residual or the
 //!    result leaves the active set (a free variable beyond a bound, a held bound's multiplier
 //!    of the wrong sign, each by more than [`DEGENERACY_LIMIT`]). Measured 2026-12-24 (ACT10
-//!    N = 50, `--tol 1e-11`): residual 1.0e-7 → 1.2e-13 in two steps, largest scaled change
+//!    N = 50, `--tol 1e-11`): residual 1.0e-7 → 1.6e-13 in one step, largest scaled change
 //!    1.5e-6, envelope check (step 4) 9.6e-6 → 3.5e-8. It fails where the optimum is
 //!    degenerate (TRACKING N = 50 with 558 weakly active bounds, the Park model's ACT10 N = 50
 //!    with 80: the active sets that hold them make K singular, the one that releases them
@@ -340,7 +340,9 @@ pub struct Analysis {
     /// results.
     pub factorisation_seconds: f64,
     pub solve_seconds: f64,
-    /// Which KKT system these derivatives come from (never [`Method::Auto`]).
+    /// Which KKT system these derivatives come from (never [`Method::Auto`]; with `Auto` the
+    /// barrier's are computed as well only with the cross-check or where the active set's
+    /// are not trusted).
     pub method: Method,
     /// With [`Method::Auto`]: the other method's derivatives compared with these.
     pub cross_check: Option<CrossCheck>,
@@ -641,6 +643,7 @@ pub fn analyse(
     parameters: &[ModelParameter],
     outcomes: &[Outcome],
     method: Method,
+    cross_check: bool,
 ) -> Result<Analysis, SensitivityError> {
     let started = std::time::Instant::now();
     let (n, m) = (t.n_x(), t.n_g());
@@ -673,28 +676,34 @@ pub fn analyse(
         });
     }
     let active = active_set(t, x, mult)?;
+    // The barrier's derivatives: always for `Barrier`, first for `Auto` with the cross-check,
+    // and for `Auto` without it only where the active set's are not trusted (below).
+    let barrier_analysis = |t: &mut Transcription<PedalingDae>,
+                            at_iterate: &mut Option<AtOptimum>|
+     -> Result<Analysis, SensitivityError> {
+        let evaluated = match at_iterate.take() {
+            Some(e) => e,
+            None => AtOptimum::evaluate(t, x, mult, parameters, outcomes)?,
+        };
+        let set = barrier_set(t, x, mult, &active)?;
+        let result = analyse_with(
+            t,
+            mult,
+            parameters,
+            outcomes,
+            &evaluated,
+            set,
+            residual,
+            Err("barrier derivatives are those of Ipopt's iterate".into()),
+            started,
+        );
+        *at_iterate = Some(evaluated);
+        result
+    };
     let barrier = match method {
         Method::ActiveSet => None,
-        Method::Auto | Method::Barrier => {
-            let evaluated = match at_iterate.take() {
-                Some(e) => e,
-                None => AtOptimum::evaluate(t, x, mult, parameters, outcomes)?,
-            };
-            let set = barrier_set(t, x, mult, &active)?;
-            let result = analyse_with(
-                t,
-                mult,
-                parameters,
-                outcomes,
-                &evaluated,
-                set,
-                residual,
-                Err("barrier derivatives are those of Ipopt's iterate".into()),
-                started,
-            );
-            at_iterate = Some(evaluated);
-            Some(result)
-        }
+        Method::Auto if !cross_check => None,
+        Method::Auto | Method::Barrier => Some(barrier_analysis(t, &mut at_iterate)),
     };
     if method == Method::Barrier {
         return barrier.expect("computed above");
@@ -711,12 +720,14 @@ pub fn analyse(
         residual,
         started,
     );
-    let Some(barrier) = barrier else {
-        return by_active_set;
-    };
     // Auto: the active set's exact KKT point where it was reached and its envelope check
     // passes, the barrier derivatives otherwise; each compared with the other.
     let trusted = |r: &Result<Analysis, SensitivityError>| matches!(r, Ok(a) if a.polish.is_ok() && a.consistency() <= CONSISTENCY_LIMIT);
+    let barrier = match barrier {
+        Some(b) => b,
+        None if method == Method::ActiveSet || trusted(&by_active_set) => return by_active_set,
+        None => barrier_analysis(t, &mut at_iterate),
+    };
     let (mut chosen, other) = if trusted(&by_active_set) || barrier.is_err() {
         (by_active_set, barrier)
     } else {
@@ -1157,8 +1168,10 @@ pub const POLISH_STEPS: usize = 10;
 /// Halvings of a polish step that does not reduce the residual at most.
 pub const POLISH_HALVINGS: usize = 5;
 
-/// Scaled KKT residual at which the polish stops (module docs, step 2a).
-pub const POLISH_RESIDUAL: f64 = 1e-13;
+/// Scaled KKT residual at which the polish stops (module docs, step 2a). ACT10 N = 50
+/// (2026-12-24): one step from 1.0e-7 to 1.6e-13; at 1e-13 the chord steps took five to reach
+/// 1.0e-13 for an envelope check of 2.0e-13 against 5.1e-12.
+pub const POLISH_RESIDUAL: f64 = 1e-12;
 
 /// A residual below this that a Newton step no longer reduces is round-off: the polish stops
 /// there. (ACT10 N = 50 at `--tol 1e-11`, 2026-12-24: 1.0e-7 → 1.6e-13 in one step, then
