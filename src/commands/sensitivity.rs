@@ -290,6 +290,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
     let parameters = parse_parameters(&args.params, &loaded.model)?;
     let outcomes = parse_outcomes(&args.outcomes)?;
     let method = crate::sensitivity::Method::parse(&args.method)?;
+    let cross_check = args.cross_check || !args.validate.is_empty();
     let validate = if args.validate.is_empty() {
         Vec::new()
     } else {
@@ -355,7 +356,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
         &all,
         &outcomes,
         method,
-        args.cross_check || !validate.is_empty(),
+        cross_check,
     )
     .map_err(|e| e.to_string())?;
     let analysis_seconds = started.elapsed().as_secs_f64();
@@ -593,7 +594,7 @@ pub fn run(args: &SensitivityArgs) -> Result<i32, String> {
             "intervals": loaded.settings.intervals,
             "validate_step": args.step,
             "method": method.name(),
-            "cross_check": args.cross_check || !args.validate.is_empty(),
+            "cross_check": cross_check,
         }),
     )
     .map_err(|e| e.to_string())?;
@@ -882,9 +883,9 @@ fn markdown(
             group_by_point(a.active.degenerate.iter().map(|d| d.name.as_str()))
         );
     }
+    let with_radius = a.parameters.iter().any(|p| p.radius.is_some());
     for (i, (o, v)) in a.outcomes.iter().enumerate() {
         let _ = writeln!(s, "## {} = {:.6} {}\n", o.name(), v, o.unit());
-        let with_radius = a.parameters.iter().any(|p| p.radius.is_some());
         let _ = writeln!(
             s,
             "| rank | parameter | value | dm/dp | elasticity | validity |{}\n|---|---|---|---|---|---|{}",

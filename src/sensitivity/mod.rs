@@ -1460,11 +1460,11 @@ fn polish(
 /// active set's exact KKT point the last two sums vanish (held variables do not move, free
 /// ones have no multiplier), at a barrier point they are O(μ) times the rates of the slacks.
 fn barrier_envelope_term(
-    active: &ActiveSet,
+    inequality: &[bool],
     mult: MultiplierSlices,
-    jac: &[JacobianEntry],
     rows: &[usize],
     dx: &[f64],
+    jdx: &[f64],
     dres: &[f64],
 ) -> f64 {
     let bounds: f64 = dx
@@ -1472,19 +1472,9 @@ fn barrier_envelope_term(
         .enumerate()
         .map(|(j, v)| (mult.x_lower[j] - mult.x_upper[j]) * v)
         .sum();
-    let inequality: Vec<bool> = active
-        .barrier
-        .as_ref()
-        .map_or(Vec::new(), |b| b.rows.iter().map(|v| *v != 0.0).collect());
-    let mut jdx = vec![0.0; dres.len()];
-    for &((r, c), v) in jac {
-        if inequality.get(r).copied().unwrap_or(false) {
-            jdx[r] += v * dx[c];
-        }
-    }
     let rows_term: f64 = rows
         .iter()
-        .filter(|&&r| inequality.get(r).copied().unwrap_or(false))
+        .filter(|&&r| inequality[r])
         .map(|&r| mult.g[r] * (jdx[r] + dres[r]))
         .sum();
     bounds - rows_term
@@ -1499,20 +1489,21 @@ fn barrier_envelope_term(
 /// it reaches zero.
 #[allow(clippy::too_many_arguments)]
 fn radius(
-    t: &mut Transcription<PedalingDae>,
+    t: &Transcription<PedalingDae>,
+    bounds: Option<&Bounds>,
     x: &[f64],
     mult: MultiplierSlices,
     active: &ActiveSet,
-    free: &[usize],
+    nf: usize,
     rows: &[usize],
-    jac: &[JacobianEntry],
     z: &faer::Mat<f64>,
     col: usize,
+    dx: &[f64],
+    jdx: &[f64],
     dres: &[f64],
     pv: f64,
 ) -> Radius {
-    let (n, m) = (t.n_x(), t.n_g());
-    let Ok(Bounds { xl, xu, gl, gu, g }) = Bounds::at(t, x) else {
+    let Some(Bounds { xl, xu, gl, gu, g }) = bounds else {
         let none = (f64::INFINITY, String::new());
         return Radius {
             decrease: none.clone(),
@@ -1520,11 +1511,7 @@ fn radius(
         };
     };
     let nv = t.n_vars;
-    let mut dx = vec![0.0; n];
-    for (kk, &j) in free.iter().enumerate() {
-        dx[j] = z[(kk, col)];
-    }
-    // (Δp, bound) closest each way; `what` names it only when it is kept.
+    // (Δp, bound) closest each way; the bound is named only when it is kept.
     let mut down = (f64::INFINITY, usize::MAX, false);
     let mut up = (f64::INFINITY, usize::MAX, false);
     let mut consider = |dp: f64, index: usize, is_row: bool| {
@@ -1536,52 +1523,44 @@ fn radius(
             *slot = (dp.abs(), index, is_row);
         }
     };
-    // Δp at which the ≈ 0 one of (slack, multiplier) reaches zero.
-    let crossing = |slack: f64, rate: f64, multiplier: f64, scaled_slack: f64, scaled_mult: f64| {
+    // Δp at which the ≈ 0 one of (slack, multiplier) of a variable bound reaches zero: the
+    // slack's −s/ṡ, or the multiplier's −z/ż with ż = −(z/s) ṡ, i.e. +s/ṡ.
+    let crossing = |slack: f64, rate: f64, scaled_slack: f64, scaled_mult: f64| {
         if scaled_mult > scaled_slack {
-            let dmult = -(multiplier / slack) * rate;
-            -multiplier / dmult
+            slack / rate
         } else {
             -slack / rate
         }
     };
-    for j in 0..n {
+    for j in 0..x.len() {
         if active.variables[j] == Activity::Fixed || dx[j] == 0.0 {
             continue;
         }
         let sc = t.dae.variable_scale(j % nv);
         if xl[j].is_finite() && mult.x_lower[j] > 0.0 {
             let s = x[j] - xl[j];
-            let zl = mult.x_lower[j];
-            consider(crossing(s, dx[j], zl, s / sc, zl * sc), j, false);
+            consider(crossing(s, dx[j], s / sc, mult.x_lower[j] * sc), j, false);
         }
         if xu[j].is_finite() && mult.x_upper[j] > 0.0 {
             let s = xu[j] - x[j];
-            let zu = mult.x_upper[j];
-            consider(crossing(s, -dx[j], zu, s / sc, zu * sc), j, false);
+            consider(crossing(s, -dx[j], s / sc, mult.x_upper[j] * sc), j, false);
         }
     }
-    {
-        let mut jdx = vec![0.0; m];
-        for &((r, c), v) in jac {
-            jdx[r] += v * dx[c];
-        }
-        for (a, &r) in rows.iter().enumerate() {
-            let upper = match active.rows[r] {
-                Activity::Lower => false,
-                Activity::Upper => true,
-                _ => continue,
-            };
-            let c = t.constraint_scale(r);
-            let dlambda = z[(free.len() + a, col)];
-            let (s, v, ds, dv) = if upper {
-                (gu[r] - g[r], mult.g[r], -(jdx[r] + dres[r]), dlambda)
-            } else {
-                (g[r] - gl[r], -mult.g[r], jdx[r] + dres[r], -dlambda)
-            };
-            let dp = if v / c > c * s { -v / dv } else { -s / ds };
-            consider(dp, r, true);
-        }
+    for (a, &r) in rows.iter().enumerate() {
+        let upper = match active.rows[r] {
+            Activity::Lower => false,
+            Activity::Upper => true,
+            _ => continue,
+        };
+        let c = t.constraint_scale(r);
+        let dlambda = z[(nf + a, col)];
+        let (s, v, ds, dv) = if upper {
+            (gu[r] - g[r], mult.g[r], -(jdx[r] + dres[r]), dlambda)
+        } else {
+            (g[r] - gl[r], -mult.g[r], jdx[r] + dres[r], -dlambda)
+        };
+        let dp = if v / c > c * s { -v / dv } else { -s / ds };
+        consider(dp, r, true);
     }
     let pv = if pv == 0.0 { 1.0 } else { pv.abs() };
     let named = |slot: (f64, usize, bool)| -> (f64, String) {
@@ -1799,12 +1778,30 @@ fn analyse_with(
     };
     let mut parameters_out = Vec::new();
     let mut envelope = Vec::new();
+    // The barrier's bounds, row values and inequality rows, for the envelope term and the
+    // radius (once, not per parameter).
+    let barrier_point = if barrier {
+        let inequality: Vec<bool> = active.barrier.as_ref().map_or(vec![false; t.n_g()], |b| {
+            b.rows.iter().map(|v| *v != 0.0).collect()
+        });
+        Some((Bounds::at(t, x).ok(), inequality))
+    } else {
+        None
+    };
+    let mut jdx = vec![0.0; if barrier { t.n_g() } else { 0 }];
     for (col, &p) in parameters.iter().enumerate() {
         let (d, dgrad_l, dres) = (&derivs[col], &dgrad_ls[col], &dress[col]);
         let mut dx = vec![0.0; n];
         if let Some(sol) = &sol {
             for (kk, &j) in free.iter().enumerate() {
                 dx[j] = sol[(kk, col)];
+            }
+        }
+        // J dx over every row (barrier only).
+        if barrier {
+            jdx.fill(0.0);
+            for &((r, c), v) in jac {
+                jdx[r] += v * dx[c];
             }
         }
         let mut derivatives = Vec::new();
@@ -1821,8 +1818,8 @@ fn analyse_with(
             derivatives.push(total);
             if *o == Outcome::Objective {
                 let mut env = d.objective + rows.iter().map(|&r| mult.g[r] * dres[r]).sum::<f64>();
-                if barrier {
-                    env += barrier_envelope_term(&active, mult, jac, &rows, &dx, dres);
+                if let Some((_, inequality)) = &barrier_point {
+                    env += barrier_envelope_term(inequality, mult, &rows, &dx, &jdx, dres);
                 }
                 envelope.push((env, total));
             }
@@ -1895,13 +1892,22 @@ fn analyse_with(
             derivatives,
             validity,
             limited_by,
-            radius: match (&sol, barrier) {
-                (Some(z), true) => {
-                    let pv = p.value(&t.dae.system.model);
-                    Some(radius(
-                        t, x, mult, &active, &free, &rows, jac, z, col, dres, pv,
-                    ))
-                }
+            radius: match (&sol, &barrier_point) {
+                (Some(z), Some((bounds, _))) => Some(radius(
+                    t,
+                    bounds.as_ref(),
+                    x,
+                    mult,
+                    &active,
+                    nf,
+                    &rows,
+                    z,
+                    col,
+                    &dx,
+                    &jdx,
+                    dres,
+                    p.value(&t.dae.system.model),
+                )),
                 _ => None,
             },
         });
