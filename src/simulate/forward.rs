@@ -191,10 +191,48 @@ pub struct ForwardModel<'a> {
     pub excitation: &'a Excitation,
     pub options: SimulationOptions,
     layout: StateLayout,
-    /// Last fibre velocities (warm starts for the equilibrium solves).
-    last_fibre_velocity: Vec<f64>,
+    /// Each muscle's last equilibrium solve: the guess for the next one.
+    last_solve: Vec<EquilibriumPoint>,
     /// Buffers reused by every evaluation.
     scratch: Scratch,
+}
+
+/// A solved muscle equilibrium r(a, l̃, ṽ, L_MTU) = 0 and the slopes of its solution
+/// ṽ(a, l̃, L_MTU) there (implicit function theorem: ∂ṽ/∂x = −(∂r/∂x)/(∂r/∂ṽ)), from which the
+/// next solve starts at the first-order prediction: one Newton step fewer than starting from
+/// the last velocity itself (measured on the block-excitation example: 2.9 → 2.0 residual
+/// evaluations per solve).
+#[derive(Debug, Clone, Copy, Default)]
+struct EquilibriumPoint {
+    /// (a, l̃, L_MTU).
+    at: [f64; 3],
+    velocity: f64,
+    slope: [f64; 3],
+}
+
+impl EquilibriumPoint {
+    fn new(at: [f64; 3], velocity: f64, d_residual: &[f64; 4]) -> Self {
+        let dv = d_residual[2];
+        EquilibriumPoint {
+            at,
+            velocity,
+            slope: [
+                -d_residual[0] / dv,
+                -d_residual[1] / dv,
+                -d_residual[3] / dv,
+            ],
+        }
+    }
+
+    /// The guess for the equilibrium at `at`: the first-order prediction if finite, else the
+    /// last velocity.
+    fn predict(&self, at: [f64; 3]) -> f64 {
+        let mut v = self.velocity;
+        for k in 0..3 {
+            v += self.slope[k] * (at[k] - self.at[k]);
+        }
+        if v.is_finite() { v } else { self.velocity }
+    }
 }
 
 /// Per-evaluation buffers of a [`ForwardModel`].
@@ -215,7 +253,7 @@ impl<'a> ForwardModel<'a> {
             excitation,
             options,
             layout: StateLayout { n_muscles_total: n },
-            last_fibre_velocity: vec![0.0; n],
+            last_solve: vec![EquilibriumPoint::default(); n],
             scratch: Scratch {
                 excitation: vec![0.0; n],
                 fibre_velocity: vec![0.0; n],
@@ -310,12 +348,13 @@ impl<'a> ForwardModel<'a> {
             if self.options.muscles {
                 for m in 0..n {
                     let id = sys.muscle_id(leg, m);
+                    let at = [act[id], lce[id], scratch.paths[m].length];
                     let (vel, eval) = solve_fibre_velocity(
                         &sys.model.muscles[m],
-                        act[id],
-                        lce[id],
-                        scratch.paths[m].length,
-                        self.last_fibre_velocity[id],
+                        at[0],
+                        at[1],
+                        at[2],
+                        self.last_solve[id].predict(at),
                     );
                     if !vel.is_finite() || eval.residual.abs() > 1e-8 {
                         return Err(ForwardError::NoMuscleEquilibrium {
@@ -323,7 +362,7 @@ impl<'a> ForwardModel<'a> {
                             fibre_length: lce[id],
                         });
                     }
-                    self.last_fibre_velocity[id] = vel;
+                    self.last_solve[id] = EquilibriumPoint::new(at, vel, &eval.d_residual);
                     scratch.fibre_velocity[id] = vel;
                     scratch.forces[m] = eval.tendon_force;
                 }
@@ -430,7 +469,8 @@ impl<'a> ForwardModel<'a> {
 }
 
 /// Simulate `duration` seconds from `initial`, sampling `samples_per_revolution` times per
-/// revolution of the task period. The integrator stops at every excitation breakpoint.
+/// revolution of the task period (by the integrator's dense output; the last sample is the
+/// final state). The integrator stops at every excitation breakpoint.
 pub fn simulate(
     system: &System,
     excitation: &Excitation,
@@ -468,28 +508,37 @@ pub fn simulate(
             SimulationError::Integration(IntegrationError::Rhs { t: 0.0, error })
         })?,
     );
+    let times: Vec<f64> = (1..=n_samples)
+        .map(|k| {
+            if k == n_samples {
+                duration
+            } else {
+                k as f64 * dt
+            }
+        })
+        .collect();
+    // The integrator stops at every excitation breakpoint (never stepping across a jump) and
+    // at the end; the samples in between come from its dense output.
+    let mut stops = excitation.breakpoints(0.0, duration);
+    stops.push(duration);
     let mut t = 0.0;
-    for k in 1..=n_samples {
-        let t_out = if k == n_samples {
-            duration
-        } else {
-            k as f64 * dt
-        };
-        let mut stops = excitation.breakpoints(t, t_out);
-        stops.push(t_out);
-        for &ts in &stops {
-            let mut rhs = |tt: f64, y: &[f64], dy: &mut [f64]| fm.derivative(tt, y, dy);
-            let s = integ
-                .integrate(&mut rhs, t, ts, &mut x)
-                .map_err(SimulationError::Integration)?;
-            stats.merge(&s);
-            t = ts;
+    let mut next = 0;
+    let mut states = Vec::new();
+    for &ts in &stops {
+        let end = next + times[next..].iter().take_while(|&&to| to <= ts).count();
+        states.clear();
+        let mut rhs = |tt: f64, y: &[f64], dy: &mut [f64]| fm.derivative(tt, y, dy);
+        let s = integ
+            .integrate_dense(&mut rhs, t, ts, &mut x, &times[next..end], &mut states)
+            .map_err(SimulationError::Integration)?;
+        stats.merge(&s);
+        t = ts;
+        for (&to, xs) in times[next..end].iter().zip(&states) {
+            samples.push(fm.evaluate(to, xs, None).map_err(|error| {
+                SimulationError::Integration(IntegrationError::Rhs { t: to, error })
+            })?);
         }
-        samples.push(
-            fm.evaluate(t, &x, None).map_err(|error| {
-                SimulationError::Integration(IntegrationError::Rhs { t, error })
-            })?,
-        );
+        next = end;
     }
     Ok(SimulationResult {
         samples,

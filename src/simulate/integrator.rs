@@ -1,9 +1,18 @@
 //! Dormand–Prince 5(4) explicit Runge–Kutta integrator with adaptive step-size control
-//! (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–II.5: error norm
-//! eq. 4.11, step-size controller eq. 4.13 with safety factor 0.9, factor limits 0.2–5,
-//! FSAL). The local error is controlled to `atol + rtol·|y|` per component in the RMS norm;
-//! the global error of a whole simulation is estimated by the caller by repeating it with a
-//! tenfold tighter tolerance (see `simulate::forward`).
+//! (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–II.6: error norm
+//! eq. 4.11; the PI step-size controller of §IV.2 ("stabilized step size control",
+//! Gustafsson) with β = 0.04, α = 1/5 − 0.75 β, safety factor 0.9, factor limits 0.2–5, no
+//! increase right after a rejection, and the elementary controller `0.9 err^(−1/5)` to shorten
+//! a rejected step; FSAL, also across calls that continue from where the last
+//! one stopped; Shampine's 4th-order dense output, §II.6, eq. 6.12 and the coefficients of
+//! Hairer's DOPRI5 code). The local error is controlled to `atol + rtol·|y|` per component in
+//! the RMS norm; the global error of a whole simulation is estimated by the caller by
+//! repeating it with a tenfold tighter tolerance (see `simulate::forward`).
+//!
+//! The PI controller matters here: the forward model's fibre-length states are stiff at low
+//! activation, so the step size sits at the explicit method's stability limit, where the
+//! elementary controller (β = 0) alternates between too long and too short steps (on the
+//! standard model one trial step in five was rejected).
 
 /// Settings of the integrator.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -136,13 +145,35 @@ const B4: [f64; 7] = [
     1.0 / 40.0,
 ];
 
-/// An adaptive integrator that keeps its proposed step between calls.
+/// PI controller exponent on the previous accepted error (Hairer et al. I, §IV.2).
+const BETA: f64 = 0.04;
+/// Exponent on the current error: 1/5 − 0.75 β.
+const ALPHA: f64 = 0.2 - 0.75 * BETA;
+
+/// Dense-output coefficients of Shampine's continuous extension (Hairer's DOPRI5, `d1`–`d7`;
+/// `d2` = 0).
+const D: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+/// An adaptive integrator that keeps its proposed step, its controller memory and its last
+/// derivative between calls.
 pub struct Dopri5 {
     pub settings: IntegratorSettings,
     h: f64,
     k: Vec<Vec<f64>>,
     ytmp: Vec<f64>,
     ynew: Vec<f64>,
+    /// Error norm of the last accepted step (the PI controller's memory).
+    err_old: f64,
+    /// The (t, y) at which `k[0]` holds f(t, y), if any (FSAL across calls).
+    fsal: Option<(f64, Vec<f64>)>,
 }
 
 impl Dopri5 {
@@ -153,6 +184,8 @@ impl Dopri5 {
             k: vec![vec![0.0; n]; 7],
             ytmp: vec![0.0; n],
             ynew: vec![0.0; n],
+            err_old: 1e-4,
+            fsal: None,
         }
     }
 
@@ -168,12 +201,38 @@ impl Dopri5 {
     where
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
     {
+        self.integrate_dense(rhs, t0, t1, y, &[], &mut Vec::new())
+    }
+
+    /// [`Dopri5::integrate`] that also returns the solution at the times `outputs` (sorted,
+    /// in (t0, t1]) by the method's dense output, one state per time pushed onto `states`,
+    /// without shortening a step to land on them. An output at the end of a step is that
+    /// step's solution itself.
+    pub fn integrate_dense<F, E>(
+        &mut self,
+        rhs: &mut F,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        outputs: &[f64],
+        states: &mut Vec<Vec<f64>>,
+    ) -> Result<IntegratorStats, IntegrationError<E>>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
+    {
         let n = y.len();
         let s = self.settings;
         let mut stats = IntegratorStats::default();
         let mut t = t0;
-        rhs(t, y, &mut self.k[0]).map_err(|error| IntegrationError::Rhs { t, error })?;
-        stats.rhs_evaluations += 1;
+        let mut next_output = 0;
+        // f(t0, y) is k[0] already when this call continues the last one's final state.
+        let continues = matches!(&self.fsal, Some((tf, yf)) if *tf == t0 && yf.as_slice() == &*y);
+        if !continues {
+            rhs(t, y, &mut self.k[0]).map_err(|error| IntegrationError::Rhs { t, error })?;
+            stats.rhs_evaluations += 1;
+        }
+        self.fsal = None;
+        let mut rejected_last = false;
         if self.h <= 0.0 {
             // Initial step from the derivative scale (Hairer et al. II.4, simplified).
             let mut d0: f64 = 0.0;
@@ -224,6 +283,7 @@ impl Dopri5 {
             }
             if let Some((ts, error)) = stage_failure {
                 stats.rejected_steps += 1;
+                rejected_last = true;
                 self.h = h * 0.25;
                 if self.h < s.min_step {
                     return Err(IntegrationError::Rhs { t: ts, error });
@@ -243,19 +303,36 @@ impl Dopri5 {
             let err = (err / n as f64).sqrt();
             if !err.is_finite() {
                 stats.rejected_steps += 1;
+                rejected_last = true;
                 self.h = h * 0.2;
                 if self.h < s.min_step {
                     return Err(IntegrationError::StepTooSmall { t, step: self.h });
                 }
                 continue;
             }
-            let factor = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-            };
             if err <= 1.0 {
-                t = if last { t1 } else { t + h };
+                // PI control (no increase right after a rejection).
+                let mut factor = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-ALPHA) * self.err_old.powf(BETA)).clamp(0.2, 5.0)
+                };
+                if rejected_last {
+                    factor = factor.min(1.0);
+                }
+                rejected_last = false;
+                self.err_old = err.max(1e-4);
+                let t_new = if last { t1 } else { t + h };
+                while next_output < outputs.len() && (last || outputs[next_output] <= t_new) {
+                    let to = outputs[next_output];
+                    states.push(if to >= t_new {
+                        self.ynew.clone()
+                    } else {
+                        self.dense_output(y, h, (to - t) / h)
+                    });
+                    next_output += 1;
+                }
+                t = t_new;
                 y.copy_from_slice(&self.ynew);
                 let (first, rest) = self.k.split_at_mut(1);
                 first[0].copy_from_slice(&rest[5]); // FSAL
@@ -271,13 +348,35 @@ impl Dopri5 {
                 }
             } else {
                 stats.rejected_steps += 1;
-                self.h = h * factor.min(1.0);
+                rejected_last = true;
+                self.h = h * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
                 if self.h < s.min_step {
                     return Err(IntegrationError::StepTooSmall { t, step: self.h });
                 }
             }
         }
+        self.fsal = Some((t, y.to_vec()));
         Ok(stats)
+    }
+
+    /// The continuous extension at `t + θh` of the step just taken from `y` (`k` holds its
+    /// stages, `ynew` its solution): Hairer et al. I, eq. II.6.12 with
+    /// `y(θ) = y + θ(Δ + (1−θ)(b + θ(Δ − h k7 − b + (1−θ) h Σ d_j k_j)))`, `Δ = ynew − y`,
+    /// `b = h k1 − Δ`.
+    fn dense_output(&self, y: &[f64], h: f64, theta: f64) -> Vec<f64> {
+        let th1 = 1.0 - theta;
+        (0..y.len())
+            .map(|i| {
+                let ydiff = self.ynew[i] - y[i];
+                let bspl = h * self.k[0][i] - ydiff;
+                let r4 = ydiff - h * self.k[6][i] - bspl;
+                let mut r5 = 0.0;
+                for (j, d) in D.iter().enumerate() {
+                    r5 += d * self.k[j][i];
+                }
+                y[i] + theta * (ydiff + th1 * (bspl + theta * (r4 + th1 * h * r5)))
+            })
+            .collect()
     }
 }
 
@@ -312,6 +411,93 @@ mod tests {
             let err = ((y[0] - 10f64.cos()).powi(2) + (y[1] + 10f64.sin()).powi(2)).sqrt();
             assert!(err < 50.0 * tol, "tol {tol}: error {err}");
         }
+    }
+
+    /// Dense output: on one step of length h from the exact state, the interpolant's error is
+    /// O(h⁵) (4th-order continuous extension), checked by halving h; and an output at the end
+    /// of the step is the step's solution itself.
+    #[test]
+    fn dense_output_is_fourth_order() {
+        let mut rhs = |_t: f64, y: &[f64], dy: &mut [f64]| {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+            Ok::<(), String>(())
+        };
+        let mut error = |h: f64| {
+            let mut integ = Dopri5::new(
+                IntegratorSettings {
+                    rtol: 1.0,
+                    atol: 1e30, // accept any step: one step of exactly h
+                    max_step: h,
+                    ..Default::default()
+                },
+                2,
+            );
+            integ.h = h;
+            let mut y = [1.0, 0.0];
+            let outputs = [0.3 * h, 0.5 * h, 0.8 * h, h];
+            let mut states = Vec::new();
+            let stats = integ
+                .integrate_dense(&mut rhs, 0.0, h, &mut y, &outputs, &mut states)
+                .unwrap();
+            assert_eq!(stats.accepted_steps, 1);
+            assert_eq!(states.len(), outputs.len());
+            assert_eq!(states[3], y.to_vec());
+            outputs[..3]
+                .iter()
+                .zip(&states)
+                .map(|(t, s)| (s[0] - t.cos()).abs().max((s[1] + t.sin()).abs()))
+                .fold(0.0, f64::max)
+        };
+        let (e1, e2) = (error(0.4), error(0.2));
+        let order = (e1 / e2).log2();
+        assert!(
+            (4.5..5.6).contains(&order),
+            "errors {e1:.3e}, {e2:.3e}: observed order {order:.2}"
+        );
+    }
+
+    /// Samples by dense output agree with stopping the integrator at each sample time (to the
+    /// tolerance), and a call that continues the last one reuses its final derivative.
+    #[test]
+    fn dense_output_matches_stopping_and_reuses_the_last_derivative() {
+        let mut rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
+            dy[0] = y[1];
+            dy[1] = -y[0] + (3.0 * t).sin();
+            Ok::<(), String>(())
+        };
+        let settings = IntegratorSettings {
+            rtol: 1e-9,
+            atol: 1e-11,
+            max_step: 1.0,
+            ..Default::default()
+        };
+        let times: Vec<f64> = (1..=40).map(|k| 0.05 * k as f64).collect();
+        let mut dense = Dopri5::new(settings, 2);
+        let mut y = [1.0, 0.0];
+        let mut states = Vec::new();
+        dense
+            .integrate_dense(&mut rhs, 0.0, 2.0, &mut y, &times, &mut states)
+            .unwrap();
+        let mut stopping = Dopri5::new(settings, 2);
+        let mut z = [1.0, 0.0];
+        let mut t = 0.0;
+        let mut evaluations = 0;
+        for (k, &to) in times.iter().enumerate() {
+            let s = stopping.integrate(&mut rhs, t, to, &mut z).unwrap();
+            // Only the first call evaluates f at its start.
+            let first = usize::from(k == 0);
+            assert_eq!(
+                s.rhs_evaluations,
+                first + 6 * (s.accepted_steps + s.rejected_steps)
+            );
+            evaluations += s.rhs_evaluations;
+            t = to;
+            let d = (states[k][0] - z[0]).abs().max((states[k][1] - z[1]).abs());
+            assert!(d < 1e-7, "t = {to}: dense {:?} vs stopped {z:?}", states[k]);
+        }
+        assert!(evaluations > 0);
+        assert_eq!(states[39], y.to_vec());
     }
 
     #[test]
