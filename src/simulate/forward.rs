@@ -547,3 +547,43 @@ pub fn simulate(
         duration,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::EquilibriumPoint;
+    use crate::muscle::contraction::solve_fibre_velocity;
+    use crate::muscle::tests::test_muscle;
+
+    /// The first-order prediction of the next equilibrium is second-order accurate: halving the
+    /// change of (a, l̃, L_MTU) quarters its error, and it is several times closer than the last
+    /// velocity itself (a slope of the wrong sign or size fails both).
+    #[test]
+    fn predicted_fibre_velocity_is_second_order() {
+        let m = test_muscle(0.2);
+        let at = [0.3, 0.95, 0.44];
+        let (v0, eval) = solve_fibre_velocity(&m, at[0], at[1], at[2], 0.0);
+        let last = EquilibriumPoint::new(at, v0, &eval.d_residual);
+        let error = |scale: f64| {
+            let to = [
+                at[0] + 0.02 * scale,
+                at[1] - 0.01 * scale,
+                at[2] + 0.0005 * scale,
+            ];
+            let (v, _) = solve_fibre_velocity(&m, to[0], to[1], to[2], v0);
+            ((last.predict(to) - v).abs(), (v0 - v).abs())
+        };
+        let (e1, change1) = error(1.0);
+        let (e2, _) = error(0.5);
+        // (measured: 5.6e-3 against a change of 5.4e-2; a slope of the wrong sign gives about
+        // twice the change)
+        assert!(
+            e1 < 0.25 * change1,
+            "prediction error {e1:.3e} vs change {change1:.3e}"
+        );
+        let ratio = e1 / e2;
+        assert!(
+            (3.0..5.0).contains(&ratio),
+            "errors {e1:.3e}, {e2:.3e}: ratio {ratio:.2}"
+        );
+    }
+}
