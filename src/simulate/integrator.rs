@@ -172,8 +172,9 @@ pub struct Dopri5 {
     ynew: Vec<f64>,
     /// Error norm of the last accepted step (the PI controller's memory).
     err_old: f64,
-    /// The (t, y) at which `k[0]` holds f(t, y), if any (FSAL across calls).
-    fsal: Option<(f64, Vec<f64>)>,
+    /// The time at which `k[0]` holds f(t, `fsal_y`), if any (FSAL across calls).
+    fsal_t: Option<f64>,
+    fsal_y: Vec<f64>,
 }
 
 impl Dopri5 {
@@ -185,7 +186,8 @@ impl Dopri5 {
             ytmp: vec![0.0; n],
             ynew: vec![0.0; n],
             err_old: 1e-4,
-            fsal: None,
+            fsal_t: None,
+            fsal_y: vec![0.0; n],
         }
     }
 
@@ -226,12 +228,12 @@ impl Dopri5 {
         let mut t = t0;
         let mut next_output = 0;
         // f(t0, y) is k[0] already when this call continues the last one's final state.
-        let continues = matches!(&self.fsal, Some((tf, yf)) if *tf == t0 && yf.as_slice() == &*y);
+        let continues = self.fsal_t == Some(t0) && self.fsal_y.as_slice() == &*y;
         if !continues {
             rhs(t, y, &mut self.k[0]).map_err(|error| IntegrationError::Rhs { t, error })?;
             stats.rhs_evaluations += 1;
         }
-        self.fsal = None;
+        self.fsal_t = None;
         let mut rejected_last = false;
         if self.h <= 0.0 {
             // Initial step from the derivative scale (Hairer et al. II.4, simplified).
@@ -355,7 +357,8 @@ impl Dopri5 {
                 }
             }
         }
-        self.fsal = Some((t, y.to_vec()));
+        self.fsal_t = Some(t);
+        self.fsal_y.copy_from_slice(y);
         Ok(stats)
     }
 
