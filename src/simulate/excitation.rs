@@ -85,16 +85,57 @@ impl Excitation {
                 values,
             } => {
                 let tt = t.rem_euclid(*period);
-                let k = match times.binary_search_by(|x| x.partial_cmp(&tt).unwrap()) {
-                    Ok(i) => i.min(times.len() - 2),
-                    Err(i) => i.saturating_sub(1).min(times.len() - 2),
-                };
+                let k = Self::sample_interval(*period, times, t);
                 let w = (tt - times[k]) / (times[k + 1] - times[k]);
                 for (i, o) in out.iter_mut().enumerate() {
                     *o = values[k][i] + w * (values[k + 1][i] - values[k][i]);
                 }
             }
         }
+    }
+
+    /// Excitation of every global muscle at `t` as the limit from inside the segment
+    /// `[lo, hi]` between two consecutive [`Excitation::breakpoints`] (`lo ≤ t ≤ hi`): the
+    /// function the integrator sees while it steps through that segment, continuous up to its
+    /// ends. [`Excitation::evaluate`] is right-continuous (a block is on from its onset), so
+    /// at a segment's end it already gives the next segment's value; an explicit step whose
+    /// last stages sit at the end would see a jump there and be rejected until its size
+    /// shrinks to the error tolerance. Blocks are constant on a segment (evaluated at its
+    /// midpoint); sampled signals are linear on it (the interval of its midpoint, evaluated at
+    /// `t`).
+    pub fn evaluate_within(&self, t: f64, lo: f64, hi: f64, out: &mut [f64]) {
+        let mid = 0.5 * (lo + hi);
+        match self {
+            Excitation::Blocks { .. } => self.evaluate(mid, out),
+            Excitation::Sampled {
+                period,
+                times,
+                values,
+            } => {
+                let k = Self::sample_interval(*period, times, mid);
+                // t in the same revolution as the segment's midpoint, so that a segment ending
+                // at the period is not wrapped to its start.
+                let tt = t - (mid / period).floor() * period;
+                let w = (tt - times[k]) / (times[k + 1] - times[k]);
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = values[k][i] + w * (values[k + 1][i] - values[k][i]);
+                }
+            }
+        }
+    }
+
+    /// Index `k` of the sample interval `[times[k], times[k+1]]` that holds `t` (mod period).
+    fn sample_interval(period: f64, times: &[f64], t: f64) -> usize {
+        let tt = t.rem_euclid(period);
+        match times.binary_search_by(|x| x.partial_cmp(&tt).unwrap()) {
+            Ok(i) => i.min(times.len() - 2),
+            Err(i) => i.saturating_sub(1).min(times.len() - 2),
+        }
+    }
+
+    /// Whether the excitation is continuous in time (sampled signals are; blocks jump).
+    pub fn is_continuous(&self) -> bool {
+        matches!(self, Excitation::Sampled { .. })
     }
 
     /// Times in (t0, t1) where the excitation is not smooth (block switches, sample times):
@@ -343,6 +384,47 @@ mod tests {
         let bp = e.breakpoints(0.0, 0.75);
         assert_eq!(bp.len(), 2);
         assert!((bp[0] - 0.75 * 60.0 / 360.0).abs() < 1e-12);
+    }
+
+    /// Within a segment between breakpoints the excitation is its limit from inside, at both
+    /// ends; the right-continuous value at a switch belongs to the next segment.
+    #[test]
+    fn evaluation_within_a_segment_is_its_inside_limit() {
+        let (period, on, off) = (0.75, 0.75 * 90.0 / 360.0, 0.75 * 200.0 / 360.0);
+        let e = Excitation::Blocks {
+            period,
+            blocks: vec![Block {
+                onset_deg: 90.0,
+                offset_deg: 200.0,
+                magnitude: 0.5,
+            }],
+            minimum: 0.01,
+        };
+        let mut u = [0.0];
+        e.evaluate(on, &mut u);
+        assert_eq!(u[0], 0.5);
+        e.evaluate_within(on, 0.0, on, &mut u);
+        assert_eq!(u[0], 0.01);
+        e.evaluate_within(on, on, off, &mut u);
+        assert_eq!(u[0], 0.5);
+        e.evaluate_within(off, on, off, &mut u);
+        assert_eq!(u[0], 0.5);
+        e.evaluate_within(period + on, period, period + on, &mut u);
+        assert_eq!(u[0], 0.01);
+        assert!(!e.is_continuous());
+        let s = Excitation::Sampled {
+            period: 1.0,
+            times: vec![0.0, 0.5, 1.0],
+            values: vec![vec![0.0], vec![1.0], vec![0.2]],
+        };
+        // At the period's end the last interval's value (0.2), not the first sample's (0.0).
+        s.evaluate_within(1.0, 0.5, 1.0, &mut u);
+        assert!((u[0] - 0.2).abs() < 1e-15);
+        s.evaluate_within(1.0, 1.0, 1.5, &mut u);
+        assert!(u[0].abs() < 1e-15);
+        s.evaluate_within(1.25, 1.0, 1.5, &mut u);
+        assert!((u[0] - 0.5).abs() < 1e-15);
+        assert!(s.is_continuous());
     }
 
     #[test]

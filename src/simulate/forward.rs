@@ -193,6 +193,10 @@ pub struct ForwardModel<'a> {
     layout: StateLayout,
     /// Each muscle's last equilibrium solve: the guess for the next one.
     last_solve: Vec<EquilibriumPoint>,
+    /// The segment between two excitation breakpoints that the integrator is stepping
+    /// through, if any: the excitation is then its limit from inside the segment
+    /// ([`Excitation::evaluate_within`]), else the right-continuous [`Excitation::evaluate`].
+    segment: Option<(f64, f64)>,
     /// Buffers reused by every evaluation.
     scratch: Scratch,
 }
@@ -254,6 +258,7 @@ impl<'a> ForwardModel<'a> {
             options,
             layout: StateLayout { n_muscles_total: n },
             last_solve: vec![EquilibriumPoint::default(); n],
+            segment: None,
             scratch: Scratch {
                 excitation: vec![0.0; n],
                 fibre_velocity: vec![0.0; n],
@@ -265,6 +270,12 @@ impl<'a> ForwardModel<'a> {
 
     pub fn layout(&self) -> &StateLayout {
         &self.layout
+    }
+
+    /// Evaluate the excitation as the limit from inside `[lo, hi]` (a segment between two
+    /// consecutive breakpoints), or right-continuously with `None`.
+    pub fn set_segment(&mut self, segment: Option<(f64, f64)>) {
+        self.segment = segment;
     }
 
     /// Reconstruct the complete state (and its derivative) from the minimal state.
@@ -335,7 +346,12 @@ impl<'a> ForwardModel<'a> {
             v[i + 2] = x[4 + l];
         }
         let scratch = &mut self.scratch;
-        self.excitation.evaluate(t, &mut scratch.excitation);
+        match self.segment {
+            Some((lo, hi)) => self
+                .excitation
+                .evaluate_within(t, lo, hi, &mut scratch.excitation),
+            None => self.excitation.evaluate(t, &mut scratch.excitation),
+        }
         let act = &x[6..6 + nt];
         let lce = &x[6 + nt..6 + 2 * nt];
         scratch.fibre_velocity.iter_mut().for_each(|w| *w = 0.0);
@@ -527,12 +543,21 @@ pub fn simulate(
     for &ts in &stops {
         let end = next + times[next..].iter().take_while(|&&to| to <= ts).count();
         states.clear();
+        // Within the segment the excitation is smooth up to its ends; across a jump the last
+        // derivative of the previous segment is not the first of this one.
+        fm.set_segment(Some((t, ts)));
+        if !excitation.is_continuous() {
+            integ.forget_last_derivative();
+        }
         let mut rhs = |tt: f64, y: &[f64], dy: &mut [f64]| fm.derivative(tt, y, dy);
         let s = integ
             .integrate_dense(&mut rhs, t, ts, &mut x, &times[next..end], &mut states)
             .map_err(SimulationError::Integration)?;
         stats.merge(&s);
         t = ts;
+        // Samples report the excitation as defined (right-continuous: a block is on from its
+        // onset); it enters no state they are computed from.
+        fm.set_segment(None);
         for (&to, xs) in times[next..end].iter().zip(&states) {
             samples.push(fm.evaluate(to, xs, None).map_err(|error| {
                 SimulationError::Integration(IntegrationError::Rhs { t: to, error })

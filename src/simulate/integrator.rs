@@ -191,6 +191,12 @@ impl Dopri5 {
         }
     }
 
+    /// Forget the last derivative, so that the next call evaluates f(t0, y) afresh even when
+    /// it continues the last one (the right-hand side changed, e.g. an excitation jumped).
+    pub fn forget_last_derivative(&mut self) {
+        self.fsal_t = None;
+    }
+
     /// Advance `y` from `t0` to exactly `t1` (> t0). `rhs(t, y, dy)` returns `Err(error)`
     /// when it cannot be evaluated. Returns the step counters of this call.
     pub fn integrate<F, E>(

@@ -157,6 +157,71 @@ mod tests {
         }
     }
 
+    /// Activation dynamics are decoupled from the mechanics, so the simulated activations under
+    /// blocks must match the scalar ODE integrated alone, segment by segment, far below the
+    /// integrator's tolerance: within a segment the excitation the integrator sees is constant
+    /// up to the segment's ends. (When its last stages saw the next block's value at the
+    /// breakpoint, the steps before each switch were rejected until they were short enough
+    /// to pass the error test, and GMAX's activation was off by 1.0e-6 here.)
+    #[test]
+    fn activations_under_blocks_match_the_scalar_ode() {
+        use crate::muscle::activation::activation_rate;
+        use integrator::Dopri5;
+        let sys = system();
+        let (on, off) = (30.0, 120.0);
+        let exc = Excitation::Blocks {
+            period: 0.75,
+            blocks: vec![
+                Block {
+                    onset_deg: on,
+                    offset_deg: off,
+                    magnitude: 0.5
+                };
+                18
+            ],
+            minimum: 0.01,
+        };
+        let duration = 0.3;
+        let run = simulate(
+            &sys,
+            &exc,
+            &free_state(&sys),
+            duration,
+            SimulationOptions::default(),
+        )
+        .unwrap();
+        let (t_on, t_off) = (0.75 * on / 360.0, 0.75 * off / 360.0);
+        let settings = IntegratorSettings {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..IntegratorSettings::default()
+        };
+        for m in [0, 5, 8] {
+            let mp = &sys.model.muscles[m];
+            let mut a = [0.01];
+            let mut scalar = Dopri5::new(settings, 1);
+            for (t0, t1, u) in [
+                (0.0, t_on, 0.01),
+                (t_on, t_off, 0.5),
+                (t_off, duration, 0.01),
+            ] {
+                let mut rhs = |_: f64, y: &[f64], dy: &mut [f64]| -> Result<(), ()> {
+                    dy[0] = activation_rate(u, y[0], mp.activation_time, mp.deactivation_time).0;
+                    Ok(())
+                };
+                scalar.forget_last_derivative();
+                scalar.integrate(&mut rhs, t0, t1, &mut a).unwrap();
+            }
+            let simulated = run.final_state.activation[m];
+            assert!(
+                (simulated - a[0]).abs() < 1e-9,
+                "{}: simulated {simulated} vs {}",
+                mp.name,
+                a[0]
+            );
+        }
+    }
+
     /// A pose the leg cannot reach is refused by name, at the start state and in the
     /// right-hand side (the integrator reports it with the time).
     #[test]
