@@ -121,3 +121,70 @@ fn park_model_passes_check_model_and_its_passive_terms_do_no_net_work() {
         c.net_work_muscles
     );
 }
+
+/// The soleus (φ0 = 0.381 rad) stops at its maximum pennation angle: at l̃_min its fibre is at
+/// cos φ = 0.1, and where the equilibrium velocity there is shortening (a plantarflexed foot,
+/// slack tendon) the forward model holds the fibre (ṽ = 0) instead of letting it reach
+/// l̃ = sin φ0, where the projection and the equilibrium's hold on ṽ vanish. Collocation
+/// bounds l̃ below by l̃_min.
+#[test]
+fn soleus_fibre_stops_at_its_maximum_pennation() {
+    use pedalopt::muscle::contraction::solve_fibre_velocity;
+    use pedalopt::muscle::pennation::FibreProjection;
+    use pedalopt::simulate::{Block, Excitation, ForwardModel, InitialState, SimulationOptions};
+    use pedalopt::skeleton::Leg;
+    use pedalopt::skeleton::kinematics::leg_inverse_kinematics;
+
+    let sys = load_system(&root().join("models/park2022.toml")).unwrap();
+    let sole = sys
+        .model
+        .muscles
+        .iter()
+        .position(|m| m.name == "SOLE")
+        .unwrap();
+    let m = &sys.model.muscles[sole];
+    let l_min = m.min_fibre_length();
+    assert!((FibreProjection::at(m, l_min).cos - 0.1).abs() < 1e-12);
+    assert!(l_min > m.pennation.sin() && l_min < 0.38, "{l_min}");
+    let exc = Excitation::Blocks {
+        period: sys.model.task.period(),
+        blocks: vec![
+            Block {
+                onset_deg: 0.0,
+                offset_deg: 0.0,
+                magnitude: 0.0
+            };
+            2 * sys.n_muscles()
+        ],
+        minimum: 0.01,
+    };
+    let (crank, foot) = (std::f64::consts::FRAC_PI_2, -1.2);
+    let n = 2 * sys.n_muscles();
+    let id = sys.muscle_id(Leg::Right, sole);
+    let mut state = InitialState {
+        crank_angle: crank,
+        crank_speed: 8.0,
+        foot_angle: [foot, 0.0],
+        foot_speed: [0.0, 0.0],
+        activation: vec![0.01; n],
+        fibre_length: vec![1.0; n],
+    };
+    state.activation[id] = 1.0;
+    state.fibre_length[id] = l_min;
+    let mut fm = ForwardModel::new(&sys, &exc, SimulationOptions::default());
+    let x = fm.layout().pack(&state);
+    let mut dx = vec![0.0; x.len()];
+    fm.derivative(0.0, &x, &mut dx).unwrap();
+    // The equilibrium alone would shorten the fibre at this state ...
+    let psi = leg_inverse_kinematics(&sys.skeleton, Leg::Right, crank, foot).unwrap();
+    let mtu = m.path.length(&sys.skeleton.joint_angles(&psi));
+    let (free, eval) = solve_fibre_velocity(m, 1.0, l_min, mtu, 0.0);
+    assert!(eval.residual.abs() < 1e-8 && free < -1.0, "{free}");
+    // ... the fibre is held at its shortest length instead.
+    assert_eq!(dx[fm.layout().fibre_length(id)], 0.0);
+    // Just above l̃_min it moves freely.
+    state.fibre_length[id] = l_min + 1e-3;
+    let x = fm.layout().pack(&state);
+    fm.derivative(0.0, &x, &mut dx).unwrap();
+    assert!(dx[fm.layout().fibre_length(id)] < -1.0);
+}

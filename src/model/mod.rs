@@ -316,6 +316,26 @@ pub struct MuscleParams {
     pub moment_arm_scale: [f64; 3],
 }
 
+/// cos of the largest pennation angle a fibre may reach, 0.1 (φ_max = acos 0.1 ≈ 84.3°): the
+/// `maximum_pennation_angle` default of OpenSim's fixed-width pennation model, which the Park
+/// 2022 model's `Millard2012EquilibriumMuscle`s use (data/SOURCES.md §1a; Millard et al. 2013).
+/// With constant-thickness pennation `sin φ = sin φ0 / l̃` it sets the shortest fibre,
+/// [`MuscleParams::min_fibre_length`]; without it the fibre's projection on the tendon,
+/// `l̃ cos φ`, and with it the equilibrium's hold on the fibre velocity vanish as l̃ → sin φ0.
+pub const MAX_PENNATION_COS: f64 = 0.1;
+
+impl MuscleParams {
+    /// Shortest normalised fibre length `l̃_min = sin φ0 / sin φ_max` (φ_max =
+    /// acos [`MAX_PENNATION_COS`]): the fibre stops there (the forward simulator holds it at
+    /// l̃_min while the equilibrium would shorten it further, as Millard et al. 2013's
+    /// equilibrium muscle does) and collocation bounds l̃ below by it. 0 for a muscle without
+    /// pennation.
+    pub fn min_fibre_length(&self) -> f64 {
+        let sin_max = (1.0 - MAX_PENNATION_COS * MAX_PENNATION_COS).sqrt();
+        self.pennation.sin() / sin_max
+    }
+}
+
 /// Umberger et al. 2003 energetics constants shared by all muscles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnergeticsParams {

@@ -51,6 +51,8 @@ pub const VELOCITY_BOUND: f64 = 60.0;
 pub const ACCELERATION_BOUND: f64 = 5000.0;
 pub const PEDAL_FORCE_BOUND: f64 = 5000.0;
 pub const JOINT_MOMENT_BOUND: f64 = 1000.0;
+/// Normalised fibre length: a pennated muscle's lower bound is its own shortest length where
+/// that is above 0.2 (`MuscleParams::min_fibre_length`, the maximum pennation angle).
 pub const FIBRE_LENGTH_BOUNDS: [f64; 2] = [0.2, 2.5];
 pub const FIBRE_VELOCITY_BOUND: f64 = 40.0;
 
@@ -474,7 +476,10 @@ impl PedalingDae {
             let umin = sys.model.muscles[id % sys.n_muscles()].min_excitation;
             lo[l.activation + id] = umin;
             hi[l.activation + id] = 1.0;
-            lo[l.fibre_length + id] = FIBRE_LENGTH_BOUNDS[0];
+            // The fibre's own limit where it is tighter (pennated fibres: the maximum
+            // pennation angle, `MuscleParams::min_fibre_length`).
+            lo[l.fibre_length + id] = FIBRE_LENGTH_BOUNDS[0]
+                .max(sys.model.muscles[id % sys.n_muscles()].min_fibre_length());
             hi[l.fibre_length + id] = FIBRE_LENGTH_BOUNDS[1];
             lo[l.fibre_velocity + id] = -FIBRE_VELOCITY_BOUND;
             hi[l.fibre_velocity + id] = FIBRE_VELOCITY_BOUND;
