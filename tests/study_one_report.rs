@@ -82,3 +82,31 @@ fn study_one_acceptance_column_follows_the_row() {
         );
     }
 }
+
+/// The report names the model it was made with (it said "standard model" and listed the
+/// standard model's sources whatever `--model` was).
+#[test]
+fn study_one_report_names_its_model() {
+    let out = Scratch::absent("study-one-park");
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/park2022.toml");
+    pedalopt_ok([
+        "study",
+        "one",
+        "--model",
+        model.to_str().unwrap(),
+        "--nodes",
+        "6",
+        "--anneal-evaluations",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let title = report.lines().next().unwrap();
+    assert_eq!(
+        title,
+        "# Study One: criteria for submaximal pedaling (model `park2022`, 80 rpm, 200 W)"
+    );
+    assert!(!report.contains("standard model") && !report.contains("gait10dof18musc"));
+    assert!(report.contains("- The model (`park2022`: Park 2022 pedaling model"));
+}

@@ -697,6 +697,7 @@ pub fn run(o: &StudyOneOptions) -> Result<i32, StudyError> {
     };
     let mut md = report(
         o,
+        &sys.model,
         &settings,
         source.as_ref().map(|s| &s.0),
         &rows,
@@ -1004,6 +1005,7 @@ fn spread_cell(s: Option<super::starts::Spread>, digits: usize, exp: bool) -> St
 #[allow(clippy::too_many_arguments)]
 fn report(
     o: &StudyOneOptions,
+    model: &crate::model::Model,
     settings: &StudySettings,
     source: Option<&PathBuf>,
     rows: &[Row],
@@ -1015,7 +1017,8 @@ fn report(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Study One: criteria for submaximal pedaling (standard model, 80 rpm, 200 W)\n"
+        "# Study One: criteria for submaximal pedaling (model `{}`, {} rpm, {} W)\n",
+        model.name, model.task.cadence_rpm, model.task.power_w
     );
     let _ = writeln!(
         md,
@@ -1370,7 +1373,8 @@ fn report(
     let _ = writeln!(md, "\n## Differences from the seed, stated\n");
     let _ = writeln!(
         md,
-        "- The model is rebuilt from public sources (docs/MODEL.md), not the seed's missing Appendix A; muscle parameters (gait10dof18musc), paths (fitted polynomials), segment data (de Leva), passive moments (ligament-only joint moments, Andersen 1999, with the muscles' parallel elements; the seed used Riener & Edrich's whole-joint moments) and the ergometer differ from the seed's."
+        "- The model (`{}`: {}) is rebuilt from public sources, not the seed's missing Appendix A: its muscle parameters, paths (fitted polynomials), segment data, passive moments and the ergometer differ from the seed's. Every parameter's source is in the model file, the equations and deviations in docs/MODEL.md.",
+        model.name, model.description
     );
     let _ = writeln!(
         md,
