@@ -8,20 +8,21 @@ mod support;
 use support::cli::pedalopt_ok;
 use support::scratch::Scratch;
 
+/// `pedalopt study one` at N = 6 without the annealing cross-check: its directory and
+/// `report.md`.
+fn study_one_report(scratch: &str, extra: &[&str]) -> (Scratch, String) {
+    let out = Scratch::absent(scratch);
+    let mut args = vec!["study", "one", "--nodes", "6", "--anneal-evaluations", "0"];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
+    pedalopt_ok(args);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    (out, report)
+}
+
 #[test]
 fn study_one_acceptance_column_follows_the_row() {
-    let out = Scratch::absent("study-one");
-    pedalopt_ok([
-        "study",
-        "one",
-        "--nodes",
-        "6",
-        "--anneal-evaluations",
-        "0",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let (out, report) = study_one_report("study-one", &[]);
     let lines: Vec<&str> = report.lines().collect();
     let head = lines
         .iter()
@@ -87,21 +88,8 @@ fn study_one_acceptance_column_follows_the_row() {
 /// standard model's sources whatever `--model` was).
 #[test]
 fn study_one_report_names_its_model() {
-    let out = Scratch::absent("study-one-park");
     let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/park2022.toml");
-    pedalopt_ok([
-        "study",
-        "one",
-        "--model",
-        model.to_str().unwrap(),
-        "--nodes",
-        "6",
-        "--anneal-evaluations",
-        "0",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let (_out, report) = study_one_report("study-one-park", &["--model", model.to_str().unwrap()]);
     let title = report.lines().next().unwrap();
     assert_eq!(
         title,
