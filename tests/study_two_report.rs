@@ -58,6 +58,7 @@ fn energy_transfer_tables_figure_and_time_courses_agree() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Energy transfer over the cycle"));
     assert!(report.contains("## Annealing arm\n\nNot run (`--anneal-evaluations 0`"));
+    conclusion(&report);
     let joints_table = table(&report, "| model | joint | joint power net");
     let muscles_table = table(&report, "| model | muscle | a / b |");
     assert_eq!(joints_table.len(), 3 * models.len());
@@ -252,6 +253,7 @@ fn agreement(first: &Path) {
     let report = std::fs::read_to_string(second.join("report.md")).unwrap();
     assert!(report.contains("## The designs under other criteria: ENERGY"));
     annealing_arm(&second, &report);
+    conclusion(&report);
     let rows = table(
         &report,
         "| criterion | design | this study | the other study | same conclusion |",
@@ -819,5 +821,73 @@ fn seed_items(out: &Path, report: &str, models: &[&str]) {
             };
             assert!((cell(&r[c]) - expected).abs() <= tolerance, "{r:?} {leg}");
         }
+    }
+}
+
+/// The conclusion restates the tables' verdicts: the counts and each design's ACT10 verdict
+/// (from the metabolic table), each other criterion's, the annealing arm's outcome.
+fn conclusion(report: &str) {
+    let start = report
+        .find("## Conclusion\n\n")
+        .expect("a conclusion section");
+    let end = start + report[start..].find("\n## Metabolic cost").unwrap();
+    let text = &report[start..end];
+    let metabolic = table(report, "| model | whole-body metabolic power [W] |");
+    let class = |v: &str| {
+        if v.starts_with("no detectable") {
+            "no detectable difference".to_string()
+        } else {
+            v.split(' ').next().unwrap().to_string()
+        }
+    };
+    let count = |word: &str| {
+        metabolic[1..]
+            .iter()
+            .filter(|r| class(&r[10]) == word)
+            .count()
+    };
+    assert!(
+        text.contains(&format!(
+            "{} of 3 designs are cheaper, {} costlier and {} not detectably different",
+            count("cheaper"),
+            count("costlier"),
+            count("no detectable difference")
+        )),
+        "{text}"
+    );
+    let act = text.lines().find(|l| l.contains("under ACT10")).unwrap();
+    for r in &metabolic[1..] {
+        assert!(
+            act.contains(&format!("{} {}, {}", r[0], r[3], r[10])),
+            "{} not in {act}",
+            r[0]
+        );
+    }
+    if report.contains("## The designs under other criteria") {
+        let rows = table(report, "| criterion | model | status |");
+        for r in rows.iter().filter(|r| r[1] != "standard") {
+            let line = text
+                .lines()
+                .find(|l| l.starts_with(&format!("Under {}:", r[0])))
+                .unwrap_or_else(|| panic!("no sentence for {}", r[0]));
+            assert!(
+                line.contains(&format!("{} {}, {}", r[1], r[4], r[6])),
+                "{line}"
+            );
+        }
+    }
+    if report.contains("## Annealing arm\n\nNot run") {
+        assert!(text.contains("was not run"));
+    } else {
+        let rows = table(report, "| model | evaluations per run | seed A");
+        let all_agree = ["standard", "rect10", "hams10", "gast10"]
+            .iter()
+            .all(|m| rows.iter().rfind(|r| &r[0] == m).unwrap()[6] == "yes");
+        assert_eq!(
+            text.contains("converged on every model"),
+            all_agree,
+            "{text}"
+        );
+        assert_eq!(text.contains("gives no verdict"), !all_agree, "{text}");
     }
 }

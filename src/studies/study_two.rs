@@ -269,17 +269,12 @@ fn annealing_section(
             "verdict"
         ])
     );
-    for ((label, _), (k, ok)) in o.models.iter().zip(converged.iter().enumerate()) {
+    let verdicts = anneal_verdicts(attempts);
+    for (k, (label, _)) in o.models.iter().enumerate() {
         let a = last(k);
         let base = last(0);
         let delta = a.mean_w() - base.mean_w();
-        let verdict = if k == 0 {
-            "–".to_string()
-        } else if !(converged[0] && *ok) {
-            "not compared (annealing did not converge on both models)".to_string()
-        } else {
-            detectable(delta, base.spread_w(), a.spread_w(), true)
-        };
+        let verdict = verdicts[k].clone();
         let _ = writeln!(
             md,
             "{}",
@@ -501,6 +496,168 @@ pub fn detectable(delta: f64, spread_standard: f64, spread_design: f64, several:
 /// The seed's Study Two values of a design (`data/seed/results.toml`): metabolic cost
 /// difference from the standard model [%], index of force effectiveness [%], negative CE work
 /// per leg [J].
+/// Every model's verdict against the first (standard) model under one criterion, in the
+/// models' order (`–` for the first): [`detectable`] on the best starts' metabolic powers and
+/// the spreads over the converged starts, or "not compared" when a model has no converged
+/// start.
+fn verdicts(runs: &[StudyRun], starts: &[super::starts::StartsFile]) -> Vec<String> {
+    let spread = |k: usize| {
+        starts[k]
+            .spread(|r| r.metabolic_power_w)
+            .map_or(f64::NAN, |s| s.max - s.min)
+    };
+    let base = runs[0].summary.metabolic_power_w;
+    (0..runs.len())
+        .map(|k| {
+            if k == 0 {
+                "–".to_string()
+            } else if !(starts[0].any_converged() && starts[k].any_converged()) {
+                "not compared (no converged start)".to_string()
+            } else {
+                detectable(
+                    runs[k].summary.metabolic_power_w - base,
+                    spread(0),
+                    spread(k),
+                    starts[0].converged() > 1 && starts[k].converged() > 1,
+                )
+            }
+        })
+        .collect()
+}
+
+/// The designs' relative metabolic differences from the first model [%], in the models' order.
+fn relative_differences(runs: &[StudyRun]) -> Vec<f64> {
+    let base = runs[0].summary.metabolic_power_w;
+    runs.iter()
+        .map(|r| 100.0 * (r.summary.metabolic_power_w - base) / base)
+        .collect()
+}
+
+/// The annealing arm's verdicts (index 0 `–`): the designs against the standard model by the
+/// mean of the two seeds at the last budget, compared only where both models' seeds agree.
+fn anneal_verdicts(attempts: &[Vec<AnnealAttempt>]) -> Vec<String> {
+    let last = |k: usize| attempts[k].last().expect("at least one attempt");
+    (0..attempts.len())
+        .map(|k| {
+            let (a, base) = (last(k), last(0));
+            if k == 0 {
+                "–".to_string()
+            } else if !(base.agrees() && a.agrees()) {
+                "not compared (annealing did not converge on both models)".to_string()
+            } else {
+                detectable(
+                    a.mean_w() - base.mean_w(),
+                    base.spread_w(),
+                    a.spread_w(),
+                    true,
+                )
+            }
+        })
+        .collect()
+}
+
+/// What the numbers say, in sentences: per design the ACT10 verdict (with the realism gate's
+/// outcome and the seed's change), the same under every other criterion, and the annealing
+/// arm's outcome. Every clause restates a verdict of the tables below.
+fn conclusion_section(
+    model_name: &str,
+    runs: &[StudyRun],
+    starts: &[super::starts::StartsFile],
+    gate: &[super::gate::GateResult],
+    seed: &StudyTwoSeed,
+    others: &[OtherCriterion],
+    anneal: Option<(&AnnealArm, &[Vec<AnnealAttempt>])>,
+) -> String {
+    let mut md = String::from(
+        "## Conclusion
+
+",
+    );
+    let designs = |runs: &[StudyRun], verdicts: &[String], deltas: &[f64], act: bool| {
+        (1..runs.len())
+            .map(|k| {
+                let label = &runs[k].label;
+                let failed_gate = act && gate.iter().any(|g| &g.label == label && !g.passed());
+                let mut clause = format!("{label} {:+.1} %, {}", deltas[k], verdicts[k]);
+                if failed_gate {
+                    clause.push_str(
+                        ", but it failed the realism gate (not a like-for-like comparison)",
+                    );
+                }
+                if let (true, (Some(d), _, _)) = (act, seed_values(seed, label)) {
+                    clause.push_str(&format!(" — the seed: {d:+.1} %"));
+                }
+                clause
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let act = verdicts(runs, starts);
+    let count = |word: &str| {
+        act.iter()
+            .skip(1)
+            .filter(|v| verdict_class(v) == word)
+            .count()
+    };
+    let n = runs.len() - 1;
+    let _ = writeln!(
+        md,
+        "On model `{model_name}` under ACT10 (the seed's criterion; collocation, the best of each model's starts), {} of {n} designs are cheaper, {} costlier and {} not detectably different from the model with the biarticular muscles: {}.
+",
+        count("cheaper"),
+        count("costlier"),
+        count("no detectable difference"),
+        designs(runs, &act, &relative_differences(runs), true)
+    );
+    for c in others {
+        let v = verdicts(&c.runs, &c.starts);
+        let _ = writeln!(
+            md,
+            "Under {}: {}.
+",
+            c.label,
+            designs(&c.runs, &v, &relative_differences(&c.runs), false)
+        );
+    }
+    match anneal {
+        None => {
+            let _ = writeln!(
+                md,
+                "The seed's own method (block-excitation annealing) was not run (`--anneal-evaluations`).
+"
+            );
+        }
+        Some((arm, attempts)) => {
+            let last = |k: usize| attempts[k].last().expect("at least one attempt");
+            let unconverged: Vec<&str> = (0..attempts.len())
+                .filter(|&k| !last(k).agrees())
+                .map(|k| runs[k].label.as_str())
+                .collect();
+            if unconverged.is_empty() {
+                let v = anneal_verdicts(attempts);
+                let clauses: Vec<String> = (1..runs.len())
+                    .map(|k| format!("{} {}", runs[k].label, v[k]))
+                    .collect();
+                let _ = writeln!(
+                    md,
+                    "The seed's own method (block-excitation annealing, two seeds) converged on every model: {}.
+",
+                    clauses.join("; ")
+                );
+            } else {
+                let _ = writeln!(
+                    md,
+                    "The seed's own method (block-excitation annealing, two seeds) gives no verdict: its two seeds did not agree on {} within {} evaluations per run.
+",
+                    unconverged.join(", "),
+                    arm.max_evaluations
+                );
+            }
+        }
+    }
+    md
+}
+
 fn seed_values(seed: &StudyTwoSeed, label: &str) -> (Option<f64>, Option<f64>, Option<f64>) {
     match seed.design(label) {
         Some(d) => (
@@ -692,6 +849,18 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         })
         .collect();
     let _ = writeln!(md, "Models: {}.\n", files.join(", "));
+    md.push_str(&conclusion_section(
+        &systems[0].model.name,
+        &runs,
+        &starts_files,
+        &gate,
+        seed,
+        &others,
+        match (&o.anneal, &anneal_attempts) {
+            (Some(arm), Some(a)) => Some((arm, a.as_slice())),
+            _ => None,
+        },
+    ));
     // Metabolic cost.
     let _ = writeln!(md, "## Metabolic cost\n");
     let _ = writeln!(
@@ -711,12 +880,8 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             "verdict"
         ])
     );
-    let spread_w = |k: usize| {
-        starts_files[k]
-            .spread(|r| r.metabolic_power_w)
-            .map_or(f64::NAN, |s| s.max - s.min)
-    };
-    for r in &runs {
+    let act10_verdicts = verdicts(&runs, &starts_files);
+    for (k, r) in runs.iter().enumerate() {
         let s = &r.summary;
         let d = 100.0 * (s.metabolic_power_w - base) / base;
         let (sd, sie, _) = seed_values(seed, &r.label);
@@ -744,15 +909,7 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
                 gate.iter()
                     .find(|g| g.label == r.label)
                     .map_or("(reference)".to_string(), |g| g.verdict()),
-                match runs.iter().position(|x| x.label == r.label) {
-                    Some(0) | None => "–".to_string(),
-                    Some(k) => detectable(
-                        s.metabolic_power_w - base,
-                        spread_w(0),
-                        spread_w(k),
-                        starts_files[0].converged() > 1 && starts_files[k].converged() > 1,
-                    ),
-                },
+                act10_verdicts[k].clone(),
             ])
         );
     }
@@ -1404,21 +1561,11 @@ fn other_criteria_section(others: &[OtherCriterion], starts: usize) -> String {
                 .map_or(f64::NAN, |s| s.max - s.min)
         };
         let base = c.runs[0].summary.metabolic_power_w;
+        let verdicts = verdicts(&c.runs, &c.starts);
         for (k, r) in c.runs.iter().enumerate() {
             let s = &r.summary;
             let delta = s.metabolic_power_w - base;
-            let verdict = if k == 0 {
-                "–".to_string()
-            } else if !(c.starts[0].any_converged() && c.starts[k].any_converged()) {
-                "not compared (no converged start)".to_string()
-            } else {
-                detectable(
-                    delta,
-                    spread(0),
-                    spread(k),
-                    c.starts[0].converged() > 1 && c.starts[k].converged() > 1,
-                )
-            };
+            let verdict = verdicts[k].clone();
             let _ = writeln!(
                 md,
                 "{}",
