@@ -493,9 +493,6 @@ pub fn detectable(delta: f64, spread_standard: f64, spread_design: f64, several:
     }
 }
 
-/// The seed's Study Two values of a design (`data/seed/results.toml`): metabolic cost
-/// difference from the standard model [%], index of force effectiveness [%], negative CE work
-/// per leg [J].
 /// Every model's verdict against the first (standard) model under one criterion, in the
 /// models' order (`–` for the first): [`detectable`] on the best starts' metabolic powers and
 /// the spreads over the converged starts, or "not compared" when a model has no converged
@@ -568,11 +565,7 @@ fn conclusion_section(
     others: &[OtherCriterion],
     anneal: Option<(&AnnealArm, &[Vec<AnnealAttempt>])>,
 ) -> String {
-    let mut md = String::from(
-        "## Conclusion
-
-",
-    );
+    let mut md = String::from("## Conclusion\n\n");
     let designs = |runs: &[StudyRun], verdicts: &[String], deltas: &[f64], act: bool| {
         (1..runs.len())
             .map(|k| {
@@ -602,8 +595,7 @@ fn conclusion_section(
     let n = runs.len() - 1;
     let _ = writeln!(
         md,
-        "On model `{model_name}` under ACT10 (the seed's criterion; collocation, the best of each model's starts), {} of {n} designs are cheaper, {} costlier and {} not detectably different from the model with the biarticular muscles: {}.
-",
+        "On model `{model_name}` under ACT10 (the seed's criterion; collocation, the best of each model's starts), {} of {n} designs are cheaper, {} costlier and {} not detectably different from the model with the biarticular muscles: {}.\n",
         count("cheaper"),
         count("costlier"),
         count("no detectable difference"),
@@ -613,8 +605,7 @@ fn conclusion_section(
         let v = verdicts(&c.runs, &c.starts);
         let _ = writeln!(
             md,
-            "Under {}: {}.
-",
+            "Under {}: {}.\n",
             c.label,
             designs(&c.runs, &v, &relative_differences(&c.runs), false)
         );
@@ -623,8 +614,7 @@ fn conclusion_section(
         None => {
             let _ = writeln!(
                 md,
-                "The seed's own method (block-excitation annealing) was not run (`--anneal-evaluations`).
-"
+                "The seed's own method (block-excitation annealing) was not run (`--anneal-evaluations`).\n"
             );
         }
         Some((arm, attempts)) => {
@@ -640,15 +630,13 @@ fn conclusion_section(
                     .collect();
                 let _ = writeln!(
                     md,
-                    "The seed's own method (block-excitation annealing, two seeds) converged on every model: {}.
-",
+                    "The seed's own method (block-excitation annealing, two seeds) converged on every model: {}.\n",
                     clauses.join("; ")
                 );
             } else {
                 let _ = writeln!(
                     md,
-                    "The seed's own method (block-excitation annealing, two seeds) gives no verdict: its two seeds did not agree on {} within {} evaluations per run.
-",
+                    "The seed's own method (block-excitation annealing, two seeds) gives no verdict: its two seeds did not agree on {} within {} evaluations per run.\n",
                     unconverged.join(", "),
                     arm.max_evaluations
                 );
@@ -658,6 +646,9 @@ fn conclusion_section(
     md
 }
 
+/// The seed's Study Two values of a design (`data/seed/results.toml`): metabolic cost
+/// difference from the standard model [%], index of force effectiveness [%], negative CE work
+/// per leg [J].
 fn seed_values(seed: &StudyTwoSeed, label: &str) -> (Option<f64>, Option<f64>, Option<f64>) {
     match seed.design(label) {
         Some(d) => (
