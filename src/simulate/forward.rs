@@ -381,7 +381,8 @@ impl<'a> ForwardModel<'a> {
                     self.last_solve[id] = EquilibriumPoint::new(at, vel, &eval.d_residual);
                     // The fibre stops at its shortest length (maximum pennation): held there
                     // while the equilibrium would shorten it further. The tendon force depends
-                    // on the lengths alone and is the equilibrium's.
+                    // on the lengths alone, so it is unchanged; the stop takes up the difference
+                    // between it and the fibre's force.
                     let vel = if lce[id] <= sys.model.muscles[m].min_fibre_length() {
                         vel.max(0.0)
                     } else {
