@@ -85,11 +85,7 @@ impl Excitation {
                 values,
             } => {
                 let tt = t.rem_euclid(*period);
-                let k = Self::sample_interval(*period, times, t);
-                let w = (tt - times[k]) / (times[k + 1] - times[k]);
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = values[k][i] + w * (values[k + 1][i] - values[k][i]);
-                }
+                interpolate(times, values, sample_interval(times, tt), tt, out);
             }
         }
     }
@@ -112,24 +108,12 @@ impl Excitation {
                 times,
                 values,
             } => {
-                let k = Self::sample_interval(*period, times, mid);
+                let k = sample_interval(times, mid.rem_euclid(*period));
                 // t in the same revolution as the segment's midpoint, so that a segment ending
                 // at the period is not wrapped to its start.
                 let tt = t - (mid / period).floor() * period;
-                let w = (tt - times[k]) / (times[k + 1] - times[k]);
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = values[k][i] + w * (values[k + 1][i] - values[k][i]);
-                }
+                interpolate(times, values, k, tt, out);
             }
-        }
-    }
-
-    /// Index `k` of the sample interval `[times[k], times[k+1]]` that holds `t` (mod period).
-    fn sample_interval(period: f64, times: &[f64], t: f64) -> usize {
-        let tt = t.rem_euclid(period);
-        match times.binary_search_by(|x| x.partial_cmp(&tt).unwrap()) {
-            Ok(i) => i.min(times.len() - 2),
-            Err(i) => i.saturating_sub(1).min(times.len() - 2),
         }
     }
 
@@ -173,6 +157,22 @@ impl Excitation {
         out.sort_by(|a, b| a.partial_cmp(b).unwrap());
         out.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         out
+    }
+}
+
+/// Index `k` of the sample interval `[times[k], times[k+1]]` that holds `tt` ∈ [0, period].
+fn sample_interval(times: &[f64], tt: f64) -> usize {
+    match times.binary_search_by(|x| x.partial_cmp(&tt).unwrap()) {
+        Ok(i) => i.min(times.len() - 2),
+        Err(i) => i.saturating_sub(1).min(times.len() - 2),
+    }
+}
+
+/// Every muscle's sampled excitation at `tt` on the line through samples `k` and `k + 1`.
+fn interpolate(times: &[f64], values: &[Vec<f64>], k: usize, tt: f64, out: &mut [f64]) {
+    let w = (tt - times[k]) / (times[k + 1] - times[k]);
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = values[k][i] + w * (values[k + 1][i] - values[k][i]);
     }
 }
 

@@ -197,6 +197,9 @@ pub struct ForwardModel<'a> {
     /// through, if any: the excitation is then its limit from inside the segment
     /// ([`Excitation::evaluate_within`]), else the right-continuous [`Excitation::evaluate`].
     segment: Option<(f64, f64)>,
+    /// Each muscle's shortest fibre length ([`crate::model::MuscleParams::min_fibre_length`]),
+    /// per-leg order.
+    min_fibre_length: Vec<f64>,
     /// Buffers reused by every evaluation.
     scratch: Scratch,
 }
@@ -259,6 +262,12 @@ impl<'a> ForwardModel<'a> {
             layout: StateLayout { n_muscles_total: n },
             last_solve: vec![EquilibriumPoint::default(); n],
             segment: None,
+            min_fibre_length: system
+                .model
+                .muscles
+                .iter()
+                .map(|m| m.min_fibre_length())
+                .collect(),
             scratch: Scratch {
                 excitation: vec![0.0; n],
                 fibre_velocity: vec![0.0; n],
@@ -383,7 +392,7 @@ impl<'a> ForwardModel<'a> {
                     // while the equilibrium would shorten it further. The tendon force depends
                     // on the lengths alone, so it is unchanged; the stop takes up the difference
                     // between it and the fibre's force.
-                    let vel = if lce[id] <= sys.model.muscles[m].min_fibre_length() {
+                    let vel = if lce[id] <= self.min_fibre_length[m] {
                         vel.max(0.0)
                     } else {
                         vel

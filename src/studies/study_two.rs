@@ -553,31 +553,32 @@ fn anneal_verdicts(attempts: &[Vec<AnnealAttempt>]) -> Vec<String> {
         .collect()
 }
 
-/// What the numbers say, in sentences: per design the ACT10 verdict (with the realism gate's
+/// What the numbers say, in sentences: per design the ACT10 verdict (`act`, [`verdicts`] of
+/// `runs`; with the realism gate's
 /// outcome and the seed's change), the same under every other criterion, and the annealing
 /// arm's outcome. Every clause restates a verdict of the tables below.
 fn conclusion_section(
     model_name: &str,
     runs: &[StudyRun],
-    starts: &[super::starts::StartsFile],
+    act: &[String],
     gate: &[super::gate::GateResult],
     seed: &StudyTwoSeed,
     others: &[OtherCriterion],
     anneal: Option<(&AnnealArm, &[Vec<AnnealAttempt>])>,
 ) -> String {
     let mut md = String::from("## Conclusion\n\n");
-    let designs = |runs: &[StudyRun], verdicts: &[String], deltas: &[f64], act: bool| {
+    let designs = |runs: &[StudyRun], verdicts: &[String], deltas: &[f64], is_act10: bool| {
         (1..runs.len())
             .map(|k| {
                 let label = &runs[k].label;
-                let failed_gate = act && gate.iter().any(|g| &g.label == label && !g.passed());
+                let failed_gate = is_act10 && gate.iter().any(|g| &g.label == label && !g.passed());
                 let mut clause = format!("{label} {:+.1} %, {}", deltas[k], verdicts[k]);
                 if failed_gate {
                     clause.push_str(
                         ", but it failed the realism gate (not a like-for-like comparison)",
                     );
                 }
-                if let (true, (Some(d), _, _)) = (act, seed_values(seed, label)) {
+                if let (true, (Some(d), _, _)) = (is_act10, seed_values(seed, label)) {
                     clause.push_str(&format!(" — the seed: {d:+.1} %"));
                 }
                 clause
@@ -585,7 +586,6 @@ fn conclusion_section(
             .collect::<Vec<_>>()
             .join("; ")
     };
-    let act = verdicts(runs, starts);
     let count = |word: &str| {
         act.iter()
             .skip(1)
@@ -599,7 +599,7 @@ fn conclusion_section(
         count("cheaper"),
         count("costlier"),
         count("no detectable difference"),
-        designs(runs, &act, &relative_differences(runs), true)
+        designs(runs, act, &relative_differences(runs), true)
     );
     for c in others {
         let v = verdicts(&c.runs, &c.starts);
@@ -840,10 +840,11 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
         })
         .collect();
     let _ = writeln!(md, "Models: {}.\n", files.join(", "));
+    let act10_verdicts = verdicts(&runs, &starts_files);
     md.push_str(&conclusion_section(
         &systems[0].model.name,
         &runs,
-        &starts_files,
+        &act10_verdicts,
         &gate,
         seed,
         &others,
@@ -871,7 +872,6 @@ pub fn run(o: &StudyTwoOptions) -> Result<i32, StudyError> {
             "verdict"
         ])
     );
-    let act10_verdicts = verdicts(&runs, &starts_files);
     for (k, r) in runs.iter().enumerate() {
         let s = &r.summary;
         let d = 100.0 * (s.metabolic_power_w - base) / base;
