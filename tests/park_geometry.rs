@@ -5,9 +5,10 @@
 //!   its joint locations are `data/SOURCES.md` §4c's;
 //! - it loads, maps pedalopt's 9 muscles, crosses the right joints, and its moment arms have
 //!   anatomical signs;
-//! - the polynomial fit over the standard model's `[path_fit]` ranges meets the acceptance
-//!   target (length RMS ≤ 1 mm, moment-arm RMS ≤ 2 mm) where it can, and the one miss is where
-//!   the wrap geometry is not smooth.
+//! - the polynomial fit over the Park model's `[path_fit]` ranges meets the acceptance target
+//!   (length RMS ≤ 1 mm, moment-arm RMS ≤ 2 mm) for every muscle, and those ranges end before
+//!   the posture where the rectus's wrap hops to the next path segment (the geometry is not
+//!   smooth there, and the rectus turns knee flexor).
 
 mod support;
 
@@ -34,7 +35,7 @@ fn report() -> &'static FitReport {
     static R: OnceLock<FitReport> = OnceLock::new();
     R.get_or_init(|| {
         run_fit_paths(
-            &root().join("models/standard.toml"),
+            &root().join("models/park2022.toml"),
             &geometry_path(),
             false,
         )
@@ -432,7 +433,7 @@ fn multi_wrap_paths_converge_over_the_fit_range() {
 }
 
 #[test]
-fn fit_meets_the_acceptance_target_except_where_the_wrap_is_not_smooth() {
+fn fit_meets_the_acceptance_target_over_the_park_model_ranges() {
     let report = report();
     print!("{report}");
     assert_eq!(report.fits.len(), 9);
@@ -444,16 +445,8 @@ fn fit_meets_the_acceptance_target_except_where_the_wrap_is_not_smooth() {
             fit.rms_length_mm
         );
         for m in &fit.moment_arms {
-            let rms_limit = if fit.name == "RECT" && m.joint == Joint::Knee {
-                // Documented miss (data/geometry/README.md): the KnExt_at_fem_r wrap moves from
-                // one path segment to the next at hip > 99 deg with knee > 133 deg, a kink in
-                // the length, and starts at knee ≈ 93 deg, a kink in the moment arm.
-                3.0
-            } else {
-                2.0
-            };
             assert!(
-                m.rms_mm <= rms_limit,
+                m.rms_mm <= 2.0,
                 "{} {:?}: {} mm",
                 fit.name,
                 m.joint,
@@ -461,6 +454,40 @@ fn fit_meets_the_acceptance_target_except_where_the_wrap_is_not_smooth() {
             );
         }
     }
+}
+
+/// models/park2022.toml's knee range ends at 133°, before `KnExt_at_fem_r` hops from one
+/// segment of the rectus path to the next (data/geometry/README.md): there the knee moment arm
+/// jumps from extensor to flexor. Over the model's whole hip range the rectus is a knee
+/// extensor up to the range's end, and one degree beyond it, with the hip flexed, it is not.
+#[test]
+fn the_park_knee_range_ends_before_the_rectus_wrap_hops() {
+    let g = geometry();
+    let text = std::fs::read_to_string(root().join("models/park2022.toml")).unwrap();
+    let file: toml::Value = toml::from_str(&text).unwrap();
+    let range = |key: &str| toml_floats(&file["path_fit"][key]);
+    let (hip, knee) = (range("hip_flexion_deg"), range("knee_flexion_deg"));
+    let rect = g.muscle("recfem_r_NoPatella").unwrap();
+    let knee_arm =
+        |h: f64, k: f64| g.moment_arm(rect, &JointAngles::from_degrees(h, k, 0.0), Joint::Knee);
+    let mut h = hip[0];
+    while h <= hip[1] {
+        for k in [knee[1] - 10.0, knee[1] - 5.0, knee[1]] {
+            assert!(
+                knee_arm(h, k) < -0.015,
+                "hip {h} knee {k}: {}",
+                knee_arm(h, k)
+            );
+        }
+        h += 1.0;
+    }
+    let beyond = knee_arm(hip[1], knee[1] + 1.0);
+    assert!(
+        beyond > 0.015,
+        "hip {} knee {}: {beyond}",
+        hip[1],
+        knee[1] + 1.0
+    );
 }
 
 #[test]
