@@ -284,6 +284,10 @@ pub struct StrengthRow {
     pub angles_deg: [f64; 3],
     pub model_at: [f64; 3],
     pub literature_at: [f64; 3],
+    /// The parts of the sweep [deg] (at the sweep's 1° steps) where the model's torque lies in
+    /// the literature band at that angle, `(c1 ± SD) m g h cos(c2 (θ − c3))`: the angle
+    /// dependence against the band, not only the peak.
+    pub in_band_deg: Vec<[f64; 2]>,
 }
 
 impl StrengthRow {
@@ -291,6 +295,29 @@ impl StrengthRow {
     pub fn peak_within_band(&self) -> bool {
         self.model_peak >= self.literature_band[0] && self.model_peak <= self.literature_band[1]
     }
+
+    /// Whether the model's peak is where the literature's is, within its SD: the angle of the
+    /// model's largest torque in c3 ± SD.
+    pub fn peak_angle_within_sd(&self) -> bool {
+        (self.model_peak_deg - self.literature_peak_deg).abs() <= self.literature_peak_deg_sd
+    }
+}
+
+/// The runs of consecutive samples for which `inside` holds, as [first, last] of their
+/// abscissae `x` (in order): e.g. x = 0, 1, 2, 3, 4 with inside at 1, 2 and 4 gives [1, 2] and
+/// [4, 4].
+pub fn runs_where(x: &[f64], inside: &[bool]) -> Vec<[f64; 2]> {
+    let mut runs: Vec<[f64; 2]> = Vec::new();
+    let mut open = false;
+    for (&xi, &ok) in x.iter().zip(inside) {
+        match (ok, open) {
+            (true, true) => runs.last_mut().expect("an open run")[1] = xi,
+            (true, false) => runs.push([xi, xi]),
+            _ => {}
+        }
+        open = ok;
+    }
+    runs
 }
 
 /// The model's isometric strength against Anderson et al. (2007), scaled with the model's rider
@@ -319,13 +346,21 @@ pub fn strength_comparison(sys: &System) -> Vec<StrengthRow> {
             };
             let literature_at_deg =
                 |deg: f64| (a.c1 * scale * (a.c2 * (deg.to_radians() - a.c3)).cos()).max(0.0);
+            let band_at_deg = |deg: f64, c1: f64| {
+                (c1 * scale * (a.c2 * (deg.to_radians() - a.c3)).cos()).max(0.0)
+            };
             let (mut peak, mut peak_deg) = (0.0, lo);
+            let (mut sweep, mut inside) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
             for k in 0..=n {
                 let deg = lo + (hi - lo) * k as f64 / n as f64;
                 let t = model_at_deg(deg);
                 if t > peak {
                     (peak, peak_deg) = (t, deg);
                 }
+                sweep.push(deg);
+                inside.push(
+                    t >= band_at_deg(deg, a.c1 - a.c1_sd) && t <= band_at_deg(deg, a.c1 + a.c1_sd),
+                );
             }
             let angles_deg = [lo, 0.5 * (lo + hi), hi];
             StrengthRow {
@@ -339,6 +374,7 @@ pub fn strength_comparison(sys: &System) -> Vec<StrengthRow> {
                 angles_deg,
                 model_at: angles_deg.map(model_at_deg),
                 literature_at: angles_deg.map(literature_at_deg),
+                in_band_deg: runs_where(&sweep, &inside),
             }
         })
         .collect()
@@ -467,19 +503,31 @@ pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, Va
          held at hip {:.0}°, knee {:.0}°, ankle {:.0}° (`pedalopt torque-angle` draws the same \
          curves); the literature is young men's maximum voluntary torque, \
          `T = c1 m g h cos(c2 (θ − c3))`, scaled with this model's rider ({:.1} kg, {:.2} m), \
-         band c1 ± 1 SD (`data/validation/anderson_2007_isometric_strength.toml`). Torques in \
-         N m, angles in degrees.\n",
+         band c1 ± 1 SD with c2 and c3 at their means, at the peak and, in *model in the band \
+         at*, at every degree of the sweep \
+         (`data/validation/anderson_2007_isometric_strength.toml`). Torques in N m, angles in \
+         degrees.\n",
         hold[0], hold[1], hold[2], m.body_mass, m.file.rider.height
     );
     let _ = writeln!(
         s,
-        "| action | model peak (at) | literature peak (band) at c3 ± SD | in band | model / literature at the range's start, middle, end |"
+        "| action | model peak (at) | literature peak (band) at c3 ± SD | peak in band | peak angle in c3 ± SD | model in the band at | model / literature at the range's start, middle, end |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
     for r in &rows {
+        let in_band = if r.in_band_deg.is_empty() {
+            "nowhere".to_string()
+        } else {
+            r.in_band_deg
+                .iter()
+                .map(|[a, b]| format!("{a:.0}–{b:.0}°"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let _ = writeln!(
             s,
-            "| {} | {:.0} ({:.0}°) | {:.0} ({:.0}–{:.0}) at {:.0} ± {:.0}° | {} | {} |",
+            "| {} | {:.0} ({:.0}°) | {:.0} ({:.0}–{:.0}) at {:.0} ± {:.0}° | {} | {} | {} | {} |",
             r.action,
             r.model_peak,
             r.model_peak_deg,
@@ -488,7 +536,9 @@ pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, Va
             r.literature_band[1],
             r.literature_peak_deg,
             r.literature_peak_deg_sd,
-            if r.peak_within_band() { "yes" } else { "no" },
+            yes_no(r.peak_within_band()),
+            yes_no(r.peak_angle_within_sd()),
+            in_band,
             (0..3)
                 .map(|k| format!(
                     "{:.0}°: {:.0} / {:.0}",
@@ -532,6 +582,38 @@ mod tests {
         let reference =
             crate::outputs::load_reference(None, sys.model.crank_length).expect("reference");
         (sys, reference)
+    }
+
+    #[test]
+    fn runs_where_gives_each_run_of_inside_samples() {
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(
+            runs_where(&x, &[false, true, true, false, true, false]),
+            vec![[1.0, 2.0], [4.0, 4.0]]
+        );
+        assert_eq!(runs_where(&x, &[true; 6]), vec![[0.0, 5.0]]);
+        assert!(runs_where(&x, &[false; 6]).is_empty());
+    }
+
+    /// The acceptance's "hip extension strength increasing with hip flexion, as in the
+    /// literature", on the standard model: the torque rises from the range's start to a peak
+    /// whose angle is within Anderson et al.'s c3 ± SD (53 ± 21°), and lies in the literature
+    /// band over the pedaling range (hip 35–88°, SPEC §7).
+    #[test]
+    fn standard_hip_extension_rises_to_a_peak_where_the_literature_has_it() {
+        let (sys, _) = standard();
+        let rows = strength_comparison(&sys);
+        let hip = rows.iter().find(|r| r.action == "hip extension").unwrap();
+        assert!(hip.peak_angle_within_sd(), "{hip:?}");
+        assert!(hip.model_peak_deg > hip.angles_deg[0] + 10.0, "{hip:?}");
+        assert!(hip.model_at[0] < hip.model_peak, "{hip:?}");
+        assert!(
+            hip.in_band_deg
+                .iter()
+                .any(|[a, b]| *a <= 35.0 && *b >= 88.0),
+            "{:?}",
+            hip.in_band_deg
+        );
     }
 
     /// The loop work of a gradient field vanishes and that of a curl field does not: on a unit
