@@ -37,8 +37,7 @@ pub fn document(
         s,
         "Not in this report (named so that nothing is taken as checked that is not): activation \
          timing against published pedaling EMG — no numeric on/off timing table is among the \
-         sources the project holds (data/SOURCES.md) — and the RMSDs of the criteria other than \
-         ACT10 and STRESS10, which `pedalopt study one` reports.\n"
+         sources the project holds (data/SOURCES.md).\n"
     );
     for (k, (path, sys)) in models.iter().enumerate() {
         let reference = crate::outputs::load_reference(None, sys.model.crank_length)?;
@@ -90,8 +89,8 @@ pub struct ValidateArgs {
     /// Model files, reported in this order.
     #[arg(required = true)]
     pub models: Vec<std::path::PathBuf>,
-    /// Also solve ACT10 and STRESS10 on each model and compare them with measured pedaling
-    /// (force effectiveness, tangential pedal force, RMSD per channel)
+    /// Also solve Study One's six criteria on each model and compare their optima with measured
+    /// pedaling (force effectiveness, tangential pedal force, RMSD per channel)
     #[arg(long)]
     pub predictions: bool,
     /// Mesh intervals of the predictive solves
@@ -116,7 +115,10 @@ pub fn run(args: &ValidateArgs) -> Result<i32, String> {
     super::solve::check_nodes_capped(args.nodes)?;
     let mut runs = Vec::new();
     for m in &args.models {
-        eprintln!("validate: solving ACT10 and STRESS10 on {}", m.display());
+        eprintln!(
+            "validate: solving TRACKING, STRESS10, ACT10, ENERGY, SMOOTH-ENERGY and FDOT on {}",
+            m.display()
+        );
         runs.push(super::validate_predictions::predict(m, args.nodes)?);
     }
     print!("{}", document(&loaded, Some((args.nodes, &runs)))?);

@@ -1,9 +1,10 @@
 //! `pedalopt validate --predictions`: the part of the validation report that needs solves —
-//! each model's ACT10 and STRESS10 optima (the seed's preferred criteria) against Park &
+//! each model's optima of Study One's six criteria (TRACKING, STRESS10, ACT10, ENERGY,
+//! SMOOTH-ENERGY, FDOT; ACT10 and STRESS10 are the seed's preferred ones) against Park &
 //! Caldwell's measured pedaling: force effectiveness, the upstroke's tangential pedal force, the
-//! tangential force profile and the RMSD per channel.
+//! tangential force profile and the RMSD per channel (Study One's RMSDs, the seed's Table 6.2).
 //!
-//! Each solve is `pedalopt solve <model> --criterion ACT|STRESS --nodes N` with the default
+//! Each solve is `pedalopt solve <model> --criterion C --nodes N` with the default
 //! settings (`studies::report::solve_job`, the studies' own solve), written into a temporary
 //! directory that is removed afterwards; the numbers are read back from its `summary.json` and
 //! `timeseries.csv` as every report does.
@@ -18,9 +19,27 @@ use crate::studies::report::{SolveJob, load_run, solve_job};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-/// The criteria solved, as (preset, exponent, label).
-pub const PREDICTION_CRITERIA: [(&str, f64, &str); 2] =
-    [("ACT", 10.0, "ACT10"), ("STRESS", 10.0, "STRESS10")];
+/// The criteria solved, as (preset, exponent, label): Study One's six, in its order.
+pub const PREDICTION_CRITERIA: [(&str, Option<f64>, &str); 6] = [
+    ("TRACKING", None, "TRACKING"),
+    ("STRESS", Some(10.0), "STRESS10"),
+    ("ACT", Some(10.0), "ACT10"),
+    ("ENERGY", None, "ENERGY"),
+    ("SMOOTH-ENERGY", None, "SMOOTH-ENERGY"),
+    ("FDOT", None, "FDOT"),
+];
+
+/// The RMSD channels of the report, as (summary key, column heading): the seed's Table 6.2
+/// channels.
+const RMSD_CHANNELS: [(&str, &str); 7] = [
+    ("pedal_force_x", "force x"),
+    ("pedal_force_y", "force y"),
+    ("crank_torque", "crank torque"),
+    ("pedal_angle_deg", "pedal angle"),
+    ("hip_moment", "hip moment"),
+    ("knee_moment", "knee moment"),
+    ("ankle_moment", "ankle moment"),
+];
 
 /// Crank-angle step of the tangential-force profile table [deg].
 const PROFILE_STEP_DEG: usize = 30;
@@ -39,7 +58,8 @@ pub struct Prediction {
     pub min_tangential: (f64, f64),
     /// Largest tangential pedal force of the right leg [N] and the crank angle [deg].
     pub max_tangential: (f64, f64),
-    /// RMSD per channel in SD units (crank torque, pedal angle, pedal force x, y) and average.
+    /// RMSD per channel in SD units (the channels of `RMSD_CHANNELS` the summary has) and
+    /// average.
     pub rmsd: Vec<(String, f64)>,
     pub rmsd_average: f64,
     /// Right-leg tangential force at every `PROFILE_STEP_DEG` degrees of crank angle [N]
@@ -94,7 +114,8 @@ pub fn reference_numbers(reference: &ReferenceSet) -> ReferenceNumbers {
     }
 }
 
-/// Solve ACT10 and STRESS10 on `model` at `intervals` mesh intervals and read their numbers.
+/// Solve the criteria of `PREDICTION_CRITERIA` on `model` at `intervals` mesh intervals and
+/// read their numbers.
 pub fn predict(model: &Path, intervals: usize) -> Result<Vec<Prediction>, String> {
     let scratch = scratch_dir()?;
     let result = PREDICTION_CRITERIA
@@ -105,7 +126,7 @@ pub fn predict(model: &Path, intervals: usize) -> Result<Vec<Prediction>, String
                 label.to_string(),
                 model.to_path_buf(),
                 preset,
-                Some(exponent),
+                exponent,
                 intervals,
                 dir.clone(),
             );
@@ -148,15 +169,10 @@ pub fn read_prediction(dir: &Path, label: &str) -> Result<Prediction, String> {
         }
         best
     };
-    let rmsd = [
-        "crank_torque",
-        "pedal_angle_deg",
-        "pedal_force_x",
-        "pedal_force_y",
-    ]
-    .iter()
-    .filter_map(|c| s.rmsd_sd_units.get(*c).map(|v| (c.to_string(), *v)))
-    .collect();
+    let rmsd = RMSD_CHANNELS
+        .iter()
+        .filter_map(|(c, _)| s.rmsd_sd_units.get(*c).map(|v| (c.to_string(), *v)))
+        .collect();
     let profile = (0..360)
         .step_by(PROFILE_STEP_DEG)
         .map(|d| periodic_interpolate(crank, tan, d as f64))
@@ -209,15 +225,19 @@ pub fn section(
     let _ = writeln!(s, "### Predictive solutions against measured pedaling\n");
     let _ = writeln!(
         s,
-        "ACT10 and STRESS10 (the seed's preferred criteria), each as `pedalopt solve {path} \
-         --criterion ACT|STRESS --nodes {intervals}` with the default settings; right leg. The \
-         reference is Park & Caldwell's mean pedaling (force effectiveness `∫ F_tan dθ / ∫ |F| \
-         dθ`, seed eq. 7.5, computed from the mean force profiles). RMSD in between-subject SD \
-         units (`src/commands/validate_predictions.rs`).\n"
+        "Study One's six criteria (ACT10 and STRESS10 are the seed's preferred ones), each as \
+         `pedalopt solve {path} --criterion C --nodes {intervals}` with the default settings \
+         (`--exponent 10` for STRESS and ACT); right leg. The reference is Park & Caldwell's \
+         mean pedaling (force effectiveness `∫ F_tan dθ / ∫ |F| dθ`, seed eq. 7.5, computed \
+         from the mean force profiles). RMSD in between-subject SD units, per channel of the \
+         seed's Table 6.2, and their average over the criterion's channels as `pedalopt solve` \
+         reports it (`src/commands/validate_predictions.rs`).\n"
     );
+    let channel_heads: Vec<&str> = RMSD_CHANNELS.iter().map(|(_, h)| *h).collect();
     let _ = writeln!(
         s,
-        "| | status | force effectiveness | minimum tangential force [N] (at) | maximum tangential force [N] (at) | RMSD crank torque / pedal angle / force x / force y [SD] | RMSD average [SD] | metabolic power [W] |"
+        "| | status | force effectiveness | minimum tangential force [N] (at) | maximum tangential force [N] (at) | RMSD {} [SD] | RMSD average [SD] | metabolic power [W] |",
+        channel_heads.join(" / ")
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     let _ = writeln!(
@@ -230,7 +250,13 @@ pub fn section(
         reference.max_tangential.1
     );
     for r in runs {
-        let channels: Vec<String> = r.rmsd.iter().map(|(_, v)| format!("{v:.2}")).collect();
+        let channels: Vec<String> = RMSD_CHANNELS
+            .iter()
+            .map(|(c, _)| match r.rmsd.iter().find(|(k, _)| k == c) {
+                Some((_, v)) => format!("{v:.2}"),
+                None => "–".to_string(),
+            })
+            .collect();
         let _ = writeln!(
             s,
             "| {} | {} | {:.1} % | {:.1} ({:.0}°) | {:.1} ({:.0}°) | {} | {:.3} | {:.1} |",
