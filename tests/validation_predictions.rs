@@ -9,6 +9,7 @@
 
 mod support;
 
+use pedalopt::commands::validate_predictions::PREDICTION_CRITERIA;
 use support::cli::pedalopt_ok;
 
 fn section<'a>(text: &'a str, model: &str) -> Vec<&'a str> {
@@ -84,19 +85,15 @@ fn the_standard_models_predictive_section_is_the_commands_output() {
             }
         }
     }
-    assert_eq!(rows_seen, 6, "one row per criterion");
+    assert_eq!(
+        rows_seen,
+        PREDICTION_CRITERIA.len(),
+        "one row per criterion"
+    );
     assert_eq!(profile_columns.len(), 2 + EXACT.len());
 }
 
-/// Is this the label of one of Study One's criteria?
+/// Is this the label of one of the criteria the command solves?
 fn is_study_one_criterion(label: &str) -> bool {
-    [
-        "TRACKING",
-        "STRESS10",
-        "ACT10",
-        "ENERGY",
-        "SMOOTH-ENERGY",
-        "FDOT",
-    ]
-    .contains(&label)
+    PREDICTION_CRITERIA.iter().any(|(_, _, l)| *l == label)
 }
