@@ -344,11 +344,11 @@ pub fn strength_comparison(sys: &System) -> Vec<StrengthRow> {
                 beta[j] = deg.to_radians();
                 crate::strength::joint_strength(sys, &beta)[j][side].abs()
             };
-            let literature_at_deg =
-                |deg: f64| (a.c1 * scale * (a.c2 * (deg.to_radians() - a.c3)).cos()).max(0.0);
-            let band_at_deg = |deg: f64, c1: f64| {
+            // The literature's torque at `deg` with coefficient c1 (its mean, or the band's edges).
+            let literature_with = |deg: f64, c1: f64| {
                 (c1 * scale * (a.c2 * (deg.to_radians() - a.c3)).cos()).max(0.0)
             };
+            let literature_at_deg = |deg: f64| literature_with(deg, a.c1);
             let (mut peak, mut peak_deg) = (0.0, lo);
             let (mut sweep, mut inside) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
             for k in 0..=n {
@@ -359,7 +359,8 @@ pub fn strength_comparison(sys: &System) -> Vec<StrengthRow> {
                 }
                 sweep.push(deg);
                 inside.push(
-                    t >= band_at_deg(deg, a.c1 - a.c1_sd) && t <= band_at_deg(deg, a.c1 + a.c1_sd),
+                    t >= literature_with(deg, a.c1 - a.c1_sd)
+                        && t <= literature_with(deg, a.c1 + a.c1_sd),
                 );
             }
             let angles_deg = [lo, 0.5 * (lo + hi), hi];
