@@ -190,6 +190,24 @@ pub fn passive_comparison(sys: &System, revolution: &[Posture]) -> PassiveCompar
     }
 }
 
+/// Each relaxed muscle's passive moment about hip, knee and ankle at posture `beta` [N m]
+/// (its parallel element through its tendon, as [`passive_comparison`]'s *muscles* column sums
+/// them), in the model's muscle order.
+pub fn relaxed_muscle_moments(sys: &System, beta: &[f64; 3]) -> Vec<(String, [f64; 3])> {
+    let forces = crate::strength::isometric_forces(sys, beta, 0.0);
+    let paths = sys.paths(beta);
+    (0..forces.len())
+        .map(|m| {
+            let mut alone = vec![0.0; forces.len()];
+            alone[m] = forces[m];
+            (
+                sys.model.muscles[m].name.clone(),
+                sys.joint_moments(beta, &paths, &alone, false).muscle,
+            )
+        })
+        .collect()
+}
+
 /// One muscle's fibre operating range over the reference revolution.
 #[derive(Debug, Clone, Serialize)]
 pub struct OperatingRange {
@@ -490,6 +508,46 @@ pub fn model_report(sys: &System, reference: &ReferenceSet) -> Result<String, Va
     );
     let _ = writeln!(
         s,
+        "Where each joint's difference is largest, the relaxed muscles' moments about it \
+         (|moment| ≥ 0.05 N m, largest first; joint term, muscles and R&E as in the table):\n"
+    );
+    for (j, joint) in ["hip", "knee", "ankle"].iter().enumerate() {
+        let crank = c.max_difference[j].1;
+        let Some((row, posture)) = c.rows.iter().zip(&rev).find(|(r, _)| r.crank_deg == crank)
+        else {
+            continue;
+        };
+        let mut shares: Vec<(String, f64)> = relaxed_muscle_moments(sys, &posture.beta)
+            .into_iter()
+            .map(|(name, m)| (name, m[j]))
+            .filter(|(_, m)| m.abs() >= 0.05)
+            .collect();
+        shares.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        let listed = if shares.is_empty() {
+            "none".to_string()
+        } else {
+            shares
+                .iter()
+                .map(|(name, m)| format!("{name} {}", nm(*m)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "- {joint} at crank {crank:.0}° ({:.1} / {:.1} / {:.1}°): joint {} + muscles {} = {} \
+             against R&E {}; muscles: {listed}",
+            row.beta_deg[0],
+            row.beta_deg[1],
+            row.beta_deg[2],
+            nm(row.joint[j]),
+            nm(row.muscles[j]),
+            nm(row.model_total()[j]),
+            nm(row.whole_joint_reference[j]),
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
         "Net work over the revolution, summed over the joints: joint term {:.4} J, relaxed \
          muscles {:.4} J; Riener & Edrich's field would do {:.4} J (it is not the gradient of a \
          potential).\n",
@@ -583,6 +641,26 @@ mod tests {
         let reference =
             crate::outputs::load_reference(None, sys.model.crank_length).expect("reference");
         (sys, reference)
+    }
+
+    /// The per-muscle passive moments add up to the comparison's *muscles* column.
+    #[test]
+    fn relaxed_muscle_moments_sum_to_the_muscles_column() {
+        let (sys, reference) = standard();
+        let rev = reference_revolution(&sys, &reference, 1).unwrap();
+        let c = passive_comparison(&sys, &rev);
+        for k in [0, 90, 200] {
+            let parts = relaxed_muscle_moments(&sys, &rev[k].beta);
+            assert_eq!(parts.len(), sys.model.muscles.len());
+            for j in 0..3 {
+                let sum: f64 = parts.iter().map(|(_, m)| m[j]).sum();
+                assert!(
+                    (sum - c.rows[k].muscles[j]).abs() < 1e-9,
+                    "posture {k} joint {j}: {sum} vs {}",
+                    c.rows[k].muscles[j]
+                );
+            }
+        }
     }
 
     #[test]
