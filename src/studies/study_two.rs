@@ -463,6 +463,9 @@ struct OtherCriterion {
     starts: Vec<super::starts::StartsFile>,
     /// Each model's best start, in the models' order.
     runs: Vec<StudyRun>,
+    /// Each model's verdict against the first ([`verdicts`] of `runs` and `starts`), computed
+    /// once for the conclusion and the criterion's table.
+    verdicts: Vec<String>,
 }
 
 /// Default starts per model of Study Two.
@@ -602,12 +605,11 @@ fn conclusion_section(
         designs(runs, act, &relative_differences(runs), true)
     );
     for c in others {
-        let v = verdicts(&c.runs, &c.starts);
         let _ = writeln!(
             md,
             "Under {}: {}.\n",
             c.label,
-            designs(&c.runs, &v, &relative_differences(&c.runs), false)
+            designs(&c.runs, &c.verdicts, &relative_differences(&c.runs), false)
         );
     }
     match anneal {
@@ -1460,10 +1462,12 @@ fn solve_other_criterion(
     );
     run_jobs(&jobs, &o.workers)?;
     let (starts, runs) = best_of_starts(&o.models, &plans, &root)?;
+    let verdicts = verdicts(&runs, &starts);
     Ok(OtherCriterion {
         label: label.to_string(),
         starts,
         runs,
+        verdicts,
     })
 }
 
@@ -1552,11 +1556,10 @@ fn other_criteria_section(others: &[OtherCriterion], starts: usize) -> String {
                 .map_or(f64::NAN, |s| s.max - s.min)
         };
         let base = c.runs[0].summary.metabolic_power_w;
-        let verdicts = verdicts(&c.runs, &c.starts);
         for (k, r) in c.runs.iter().enumerate() {
             let s = &r.summary;
             let delta = s.metabolic_power_w - base;
-            let verdict = verdicts[k].clone();
+            let verdict = c.verdicts[k].clone();
             let _ = writeln!(
                 md,
                 "{}",
